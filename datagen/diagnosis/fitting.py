@@ -1,0 +1,136 @@
+"""Weighted nonlinear least squares over batched forward models, with Fisher intervals.
+
+A :class:`FitProblem` is a forward model ``predict(X) -> Y`` that maps a batch of parameter
+vectors ``X (B, p)`` to predictions ``Y (B, n)`` of one data vector ``data (n,)`` with noise
+scale ``sigma``. Batching matters: the finite-difference Jacobian of ``p`` parameters costs
+one batched model call instead of ``p`` serial ones.
+
+``fit(problem)`` runs a bounded trust-region least-squares fit (scipy ``least_squares``)
+and returns a :class:`FitResult` with the RSS, AICc, the Gauss-Newton covariance
+``s^2 (J^T J)^-1`` (``s^2 = RSS / (n - p)``, which absorbs any misfit into the noise scale)
+and 95 % Wald intervals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import least_squares
+
+
+@dataclass(frozen=True, eq=False)
+class FitProblem:
+    names: tuple[str, ...]
+    x0: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    step: np.ndarray  # forward finite-difference step of each parameter
+    predict: Callable[[np.ndarray], np.ndarray]  # (B, p) -> (B, n)
+    data: np.ndarray  # (n,)
+    sigma: float = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    names: tuple[str, ...]
+    x: np.ndarray
+    residual: np.ndarray  # data - prediction, (n,)
+    prediction: np.ndarray
+    jacobian: np.ndarray  # d prediction / d x at x, (n, p)
+    rss: float
+    n_evaluations: int
+    covariance: np.ndarray = field(repr=False)
+
+    @property
+    def n(self) -> int:
+        return int(self.residual.size)
+
+    @property
+    def k(self) -> int:
+        return int(self.x.size)
+
+    @property
+    def aicc(self) -> float:
+        return aicc(self.rss, self.n, self.k)
+
+    @property
+    def stderr(self) -> np.ndarray:
+        return np.sqrt(np.clip(np.diag(self.covariance), 0.0, np.inf))
+
+    def ci95(self, name: str) -> tuple[float, float]:
+        i = self.names.index(name)
+        half = 1.959964 * self.stderr[i]
+        return float(self.x[i] - half), float(self.x[i] + half)
+
+    def value(self, name: str) -> float:
+        return float(self.x[self.names.index(name)])
+
+
+def aicc(rss: float, n: int, k: int) -> float:
+    """Corrected Akaike criterion n ln(RSS/n) + 2k + 2k(k+1)/(n-k-1)."""
+    return float(n * np.log(rss / n) + 2 * k + 2 * k * (k + 1) / max(n - k - 1, 1))
+
+
+def jacobian_fd(problem: FitProblem, x: np.ndarray, y0: np.ndarray) -> np.ndarray:
+    """Forward differences, stepping inward from an upper bound; one batched model call."""
+    p = x.size
+    steps = problem.step.astype(float).copy()
+    flip = x + steps > problem.upper
+    steps[flip] *= -1.0
+    batch = np.repeat(x[None, :], p, axis=0) + np.diag(steps)
+    y = problem.predict(batch)
+    return ((y - y0[None, :]) / steps[:, None]).T
+
+
+def fit(problem: FitProblem, max_nfev: int = 30, xtol: float = 1e-6) -> FitResult:
+    """Least-squares estimate of the parameters of ``problem``."""
+    cache: dict[bytes, np.ndarray] = {}
+    count = [0]
+
+    def predict_one(x: np.ndarray) -> np.ndarray:
+        key = np.asarray(x, float).tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = problem.predict(np.asarray(x, float)[None, :])[0]
+            count[0] += 1
+        return cache[key]
+
+    def residual(x):
+        return (predict_one(x) - problem.data) / problem.sigma
+
+    def jac(x):
+        count[0] += x.size
+        return jacobian_fd(problem, np.asarray(x, float), predict_one(x)) / problem.sigma
+
+    x0 = np.clip(problem.x0, problem.lower, problem.upper)
+    solution = least_squares(
+        residual, x0, jac=jac, bounds=(problem.lower, problem.upper),
+        x_scale=np.abs(problem.step) * 10, max_nfev=max_nfev, xtol=xtol, ftol=1e-10,
+        method="trf",
+    )
+    x = solution.x
+    prediction = predict_one(x)
+    J = jacobian_fd(problem, x, prediction)
+    count[0] += x.size
+    return _result(problem, x, prediction, J, count[0])
+
+
+def evaluate(problem: FitProblem, x: np.ndarray, jacobian: bool = False) -> FitResult:
+    """The residuals (and optionally Jacobian) at ``x`` without fitting."""
+    prediction = problem.predict(np.asarray(x, float)[None, :])[0]
+    J = jacobian_fd(problem, x, prediction) if jacobian else np.zeros((prediction.size, x.size))
+    return _result(problem, np.asarray(x, float), prediction, J, 1 + jacobian * x.size)
+
+
+def _result(problem, x, prediction, J, n_eval) -> FitResult:
+    r = problem.data - prediction
+    rss = float(r @ r)
+    n, p = J.shape
+    s2 = rss / max(n - p, 1)
+    try:
+        cov = s2 * np.linalg.pinv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((p, p), np.inf)
+    return FitResult(problem.names, x, r, prediction, J, rss, n_eval, cov)

@@ -1,0 +1,162 @@
+"""The diagnosis loop over any :class:`~datagen.diagnosis.adapter.DiagnosisModel`.
+
+1. Calibrate the baseline on the fitting units; compare on those and on held-out units
+   (relative RMS, chi^2/dof with the noise estimated from the data) and localise the misfit.
+2. Screen every candidate effect with the LM score of its orthogonalised sensitivity column.
+3. Refit every candidate jointly with the baseline parameters (warm-started from the
+   screen's one-step estimate); RSS and AICc before and after; Wald 95 % interval.
+4. Decide on held-out units (:mod:`datagen.diagnosis.decide`). The best accepted candidate,
+   or the ``add`` effect when given, is the reported ``with_effect``.
+
+Returns a plain dict shaped like DESIGN.md's report.json plus the arrays the report
+writer plots (under the key ``"_curves"``, which the writer strips).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from tqdm import tqdm
+
+from datagen.diagnosis.adapter import DiagnosisModel
+from datagen.diagnosis.decide import MATERIALITY, decide
+from datagen.diagnosis.fitting import FitProblem, evaluate, fit
+from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
+from datagen.diagnosis.screen import score_test
+from datagen.effects import make_effect
+
+
+def _problem(adapter: DiagnosisModel, units, effect: str | None, x0=None) -> FitProblem:
+    p = len(adapter.base_names)
+    if effect is None:
+        predict = lambda X: adapter.predict(units, X, None, np.zeros(len(X)))  # noqa: E731
+        return FitProblem(
+            adapter.base_names, adapter.base_x0 if x0 is None else x0, adapter.base_lower,
+            adapter.base_upper, adapter.base_step, predict, adapter.data(units), adapter.sigma,
+        )
+    cls = type(make_effect(effect, 0.0))
+    lo, hi = cls.allowed
+    predict = lambda X: adapter.predict(units, X[:, :p], effect, X[:, p])  # noqa: E731
+    return FitProblem(
+        adapter.base_names + (effect,),
+        x0,
+        np.append(adapter.base_lower, lo),
+        np.append(adapter.base_upper, min(hi, 1e6)),
+        np.append(adapter.base_step, 0.05 * cls.typical),
+        predict, adapter.data(units), adapter.sigma,
+    )
+
+
+def _errors(adapter, result, units) -> dict:
+    data = adapter.data(units)
+    return {
+        "error": relative_rms(result.residual, data),
+        "chi2_per_dof": chi2_per_dof(result.residual, adapter.sigma, result.k),
+        "rss_m2": result.rss,
+        "aicc": result.aicc,
+    }
+
+
+def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = True) -> dict:
+    fit_units, held_units = adapter.split()
+    steps = tqdm(total=3 + 2 * len(adapter.candidates), desc=f"diagnose {adapter.model}",
+                 disable=not progress, leave=False)
+    base = fit(_problem(adapter, fit_units, None))
+    base_held = evaluate(_problem(adapter, held_units, None), base.x)
+    steps.update(1)
+    baseline = {
+        **_errors(adapter, base, fit_units),
+        "heldout_error": relative_rms(base_held.residual, adapter.data(held_units)),
+        "heldout_chi2_per_dof": chi2_per_dof(base_held.residual, adapter.sigma, 0),
+        "parameters": dict(zip(adapter.base_names, map(float, base.x))),
+        "ci95": {n: list(base.ci95(n)) for n in adapter.base_names},
+        "noise_sd": adapter.sigma,
+        "fit_units": [adapter.unit_labels[i] for i in fit_units],
+        "heldout_units": [adapter.unit_labels[i] for i in held_units],
+        "localise": adapter.localise(fit_units, base.residual),
+        "localise_heldout": adapter.localise(held_units, base_held.residual),
+    }
+    steps.update(1)
+
+    # Screen: sensitivity columns at strength 0, one batched call per candidate.
+    screens = {}
+    for name in adapter.candidates:
+        cls = type(make_effect(name, 0.0))
+        h = 0.05 * cls.typical
+        y_h = adapter.predict(fit_units, base.x[None, :], name, np.array([h]))[0]
+        column = (y_h - base.prediction) / h
+        screens[name] = score_test(name, base.residual / adapter.sigma, column / adapter.sigma,
+                                   base.jacobian / adapter.sigma, cls.allowed)
+        steps.update(1)
+
+    refits = {}
+    to_refit = list(adapter.candidates)
+    if add is not None and add not in to_refit:
+        to_refit.append(add)
+    for name in to_refit:
+        cls = type(make_effect(name, 0.0))
+        lo, hi = cls.allowed
+        theta0 = float(np.clip(screens[name].strength_step if name in screens else cls.typical,
+                               lo + 1e-3 * cls.typical, min(hi, 10 * cls.typical)))
+        result = fit(_problem(adapter, fit_units, name, np.append(base.x, theta0)))
+        held = evaluate(_problem(adapter, held_units, name), result.x)
+        strength, ci = result.value(name), result.ci95(name)
+        heldout = relative_rms(held.residual, adapter.data(held_units))
+        decision = decide(baseline["heldout_error"], heldout, strength, ci, cls.allowed)
+        refits[name] = (result, held, decision)
+        steps.update(1)
+    steps.close()
+
+    ranking = []
+    for name in adapter.candidates:
+        result, held, decision = refits[name]
+        s = screens[name]
+        ranking.append({
+            "effect": name,
+            "score": decision.heldout_reduction,
+            "screen_score_nR2": s.score,
+            "screen_r2": s.r_squared,
+            "screen_strength": s.strength_step,
+            "strength": result.value(name),
+            "ci95": list(result.ci95(name)),
+            "error": relative_rms(result.residual, adapter.data(fit_units)),
+            "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
+            "delta_aicc": result.aicc - base.aicc,
+            "accepted": decision.accepted,
+            "rejected_because": list(decision.reasons),
+        })
+    ranking.sort(key=lambda r: (r["accepted"], r["score"]), reverse=True)
+    accepted = [r["effect"] for r in ranking if r["accepted"]]
+    missing = accepted[0] if accepted else None
+    chosen = add or missing
+    with_effect = None
+    curves = {"baseline": adapter.curves(fit_units + held_units,
+                                         np.concatenate([base.prediction, base_held.prediction]))}
+    if chosen is not None:
+        result, held, decision = refits[chosen]
+        with_effect = {
+            "effect": chosen,
+            "strength": result.value(chosen),
+            "ci95": list(result.ci95(chosen)),
+            **_errors(adapter, result, fit_units),
+            "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
+            "heldout_chi2_per_dof": chi2_per_dof(held.residual, adapter.sigma, 0),
+            "parameters": dict(zip(result.names, map(float, result.x))),
+            "accepted": decision.accepted,
+            "added_by_user": add is not None,
+            "localise": adapter.localise(fit_units, result.residual),
+        }
+        curves["with_effect"] = adapter.curves(
+            fit_units + held_units, np.concatenate([result.prediction, held.prediction]))
+    return {
+        "model": adapter.model,
+        "baseline": baseline,
+        "ranking": ranking,
+        "missing_effect": missing,
+        "with_effect": with_effect,
+        "decision_rule": {
+            "materiality": MATERIALITY,
+            "requires": ["held-out error falls by >= materiality",
+                         "strength inside the allowed range", "95% interval excludes 0"],
+        },
+        "_curves": curves,
+    }

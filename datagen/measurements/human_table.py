@@ -1,0 +1,96 @@
+"""Loader for human summary tables (the columns of seed 000's Table 2) with consistency flags.
+
+Each row gives, for one subject and force level, the step-response parameters identified
+from the measured response: overshoot d0, stiffness K, mass M, natural and damped
+frequencies and the damping ratio. These are linked by closed forms, so a row can be checked
+against itself (REFERENCE.md: Table 2 is not internally consistent everywhere):
+
+- damped frequency: f_d = f_n * sqrt(1 - zeta^2) (viscous SDOF);
+- natural frequency: f_n = sqrt(K / M) / (2 pi);
+- static stiffness: K = F_max / d0 is how the paper computes K (its "effective parameters are
+  calculated from the maximum measured displacement d0 and the associated maximum force").
+
+``load_human_table`` returns the validated frame plus one :class:`RowCheck` per row; a row
+that fails a check beyond ``tolerance`` is flagged, and the diagnosis does not fit it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from datagen.errors import InputError
+from datagen.measurements.schemas import HUMAN_TABLE
+from datagen.measurements.tables import check_table, read_table
+
+KIND = HUMAN_TABLE.kind
+
+
+@dataclass(frozen=True)
+class RowCheck:
+    """Relative mismatch of each closed-form relation in one table row."""
+
+    subject: str
+    force_max_N: float
+    damped_vs_natural: float  # |f_d - f_n sqrt(1-zeta^2)| / f_d
+    natural_vs_stiffness_mass: float  # |f_n - sqrt(K/M)/2pi| / f_n
+    stiffness_vs_force_overshoot: float  # |K - F/d0| / K
+    tolerance: float
+
+    @property
+    def failures(self) -> list[str]:
+        named = {
+            "f_d != f_n*sqrt(1-zeta^2)": self.damped_vs_natural,
+            "f_n != sqrt(K/M)/(2 pi)": self.natural_vs_stiffness_mass,
+            "K != F_max/d0": self.stiffness_vs_force_overshoot,
+        }
+        return [f"{name} by {value:.1%}" for name, value in named.items() if value > self.tolerance]
+
+    @property
+    def consistent(self) -> bool:
+        return not self.failures
+
+
+def load_human_table(path: str | Path, tolerance: float = 0.03) -> tuple[pd.DataFrame, list[RowCheck]]:
+    """The validated table and the consistency check of each row."""
+    return human_table_from_frame(read_table(path), tolerance)
+
+
+def human_table_from_frame(frame: pd.DataFrame, tolerance: float = 0.03):
+    frame = check_table(frame, HUMAN_TABLE)
+    _check_units(frame)
+    checks = [check_row(row, tolerance) for _, row in frame.iterrows()]
+    return frame.reset_index(drop=True), checks
+
+
+def check_row(row: pd.Series, tolerance: float) -> RowCheck:
+    f_n, f_d = row["natural_frequency_hz"], row["damped_frequency_hz"]
+    zeta, k, m = row["damping_ratio"], row["stiffness_N_per_m"], row["mass_kg"]
+    d0_m = row["overshoot_d0_mm"] * 1e-3
+    return RowCheck(
+        subject=str(row["subject"]),
+        force_max_N=float(row["force_max_N"]),
+        damped_vs_natural=float(abs(f_d - f_n * np.sqrt(1 - zeta**2)) / f_d),
+        natural_vs_stiffness_mass=float(abs(f_n - np.sqrt(k / m) / (2 * np.pi)) / f_n),
+        stiffness_vs_force_overshoot=float(abs(k - row["force_max_N"] / d0_m) / k),
+        tolerance=tolerance,
+    )
+
+
+def _check_units(frame: pd.DataFrame) -> None:
+    d0 = frame["overshoot_d0_mm"].to_numpy(float)
+    if np.all(d0 < 0.5):
+        raise InputError(f"{KIND}: overshoot_d0_mm looks like metres (max {d0.max():g}); multiply by 1000")
+    zeta = frame["damping_ratio"].to_numpy(float)
+    if np.any((zeta <= 0) | (zeta >= 1)):
+        raise InputError(f"{KIND}: damping_ratio must lie in (0, 1) for an underdamped response")
+    for column in ("force_max_N", "stiffness_N_per_m", "mass_kg", "natural_frequency_hz",
+                   "damped_frequency_hz"):
+        if np.any(frame[column].to_numpy(float) <= 0):
+            raise InputError(f"{KIND}: {column} must be positive")
+    k = frame["stiffness_N_per_m"].to_numpy(float)
+    if np.all(k < 100):
+        raise InputError(f"{KIND}: stiffness_N_per_m looks like N/mm (max {k.max():g}); multiply by 1000")
