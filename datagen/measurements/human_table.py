@@ -38,6 +38,7 @@ class RowCheck:
     damped_vs_natural: float  # |f_d - f_n sqrt(1-zeta^2)| / f_d
     natural_vs_stiffness_mass: float  # |f_n - sqrt(K/M)/2pi| / f_n
     stiffness_vs_force_overshoot: float  # |K - F/d0| / K
+    mass_frequency_vs_damped: float  # |f_d - sqrt(K/M)/2pi| / f_d
     tolerance: float
 
     @property
@@ -53,6 +54,20 @@ class RowCheck:
     def consistent(self) -> bool:
         return not self.failures
 
+    @property
+    def usable(self) -> bool:
+        """The measured quantities (F, d0, f_d, zeta) agree with each other and with K.
+
+        f_n = sqrt(K/M)/2pi involves only derived columns; failing it alone flags the
+        printed M, not the measurement, so the row is still fitted.
+        """
+        return max(self.damped_vs_natural, self.stiffness_vs_force_overshoot) <= self.tolerance
+
+    @property
+    def mass_from_damped_frequency(self) -> float:
+        """|f_d - sqrt(K/M)/2pi| / f_d: small when M was computed as K / omega_d^2."""
+        return self.mass_frequency_vs_damped
+
 
 def load_human_table(path: str | Path, tolerance: float = 0.03) -> tuple[pd.DataFrame, list[RowCheck]]:
     """The validated table and the consistency check of each row."""
@@ -67,8 +82,8 @@ def human_table_from_frame(frame: pd.DataFrame, tolerance: float = 0.03):
 
 
 def check_row(row: pd.Series, tolerance: float) -> RowCheck:
-    f_n, f_d = row["natural_frequency_hz"], row["damped_frequency_hz"]
-    zeta, k, m = row["damping_ratio"], row["stiffness_N_per_m"], row["mass_kg"]
+    f_n, f_d = row["wn_Hz"], row["wd_Hz"]
+    zeta, k, m = row["damping_ratio"], row["K_N_per_m"], row["M_kg"]
     d0_m = row["overshoot_d0_mm"] * 1e-3
     return RowCheck(
         subject=str(row["subject"]),
@@ -76,6 +91,7 @@ def check_row(row: pd.Series, tolerance: float) -> RowCheck:
         damped_vs_natural=float(abs(f_d - f_n * np.sqrt(1 - zeta**2)) / f_d),
         natural_vs_stiffness_mass=float(abs(f_n - np.sqrt(k / m) / (2 * np.pi)) / f_n),
         stiffness_vs_force_overshoot=float(abs(k - row["force_max_N"] / d0_m) / k),
+        mass_frequency_vs_damped=float(abs(f_d - np.sqrt(k / m) / (2 * np.pi)) / f_d),
         tolerance=tolerance,
     )
 
@@ -87,10 +103,10 @@ def _check_units(frame: pd.DataFrame) -> None:
     zeta = frame["damping_ratio"].to_numpy(float)
     if np.any((zeta <= 0) | (zeta >= 1)):
         raise InputError(f"{KIND}: damping_ratio must lie in (0, 1) for an underdamped response")
-    for column in ("force_max_N", "stiffness_N_per_m", "mass_kg", "natural_frequency_hz",
-                   "damped_frequency_hz"):
+    for column in ("force_max_N", "K_N_per_m", "M_kg", "wn_Hz",
+                   "wd_Hz"):
         if np.any(frame[column].to_numpy(float) <= 0):
             raise InputError(f"{KIND}: {column} must be positive")
-    k = frame["stiffness_N_per_m"].to_numpy(float)
+    k = frame["K_N_per_m"].to_numpy(float)
     if np.all(k < 100):
-        raise InputError(f"{KIND}: stiffness_N_per_m looks like N/mm (max {k.max():g}); multiply by 1000")
+        raise InputError(f"{KIND}: K_N_per_m looks like N/mm (max {k.max():g}); multiply by 1000")

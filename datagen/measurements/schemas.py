@@ -38,13 +38,10 @@ HUMAN_SERIES = TableSchema(
 HUMAN_TABLE = TableSchema(
     kind="human summary table",
     columns=(
-        "subject", "force_max_N", "overshoot_d0_mm", "stiffness_N_per_m", "mass_kg",
-        "natural_frequency_hz", "damped_frequency_hz", "damping_ratio",
+        "subject", "force_max_N", "overshoot_d0_mm", "K_N_per_m", "M_kg", "wn_Hz", "wd_Hz",
+        "damping_ratio",
     ),
-    numeric=(
-        "force_max_N", "overshoot_d0_mm", "stiffness_N_per_m", "mass_kg",
-        "natural_frequency_hz", "damped_frequency_hz", "damping_ratio",
-    ),
+    numeric=("force_max_N", "overshoot_d0_mm", "K_N_per_m", "M_kg", "wn_Hz", "wd_Hz", "damping_ratio"),
     group_by=("subject",),
 )
 

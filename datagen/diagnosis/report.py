@@ -1,0 +1,125 @@
+"""Writing a diagnosis: DIR/report.json (DESIGN.md contract), DIR/report.md, PNGs, a .rrd.
+
+``write_report(result, out_dir)`` takes the dict of :func:`datagen.diagnosis.loop.run_loop`
+and writes the four artefacts; the recording goes through the viz package's
+``log_diagnosis`` (a leaf: only this writer imports it, and only when it is called).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from datagen.diagnosis.plots import plot_residual_map, plot_signals
+
+
+def _clean(value):
+    """JSON-safe: numpy scalars to floats, non-finite floats to null."""
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items() if not k.startswith("_")}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> dict:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    report = _clean(result)
+    (out / "report.json").write_text(json.dumps(report, indent=2))
+    curves = result["_curves"]
+    model = result["model"]
+    plot_signals(curves, out / "signals.png", f"{model}: measured vs model")
+    plot_residual_map(curves, out / "residual_map.png", f"{model}: where the baseline misses")
+    if recording:
+        _write_recording(result, out / "diagnosis.rrd")
+    (out / "report.md").write_text(render_markdown(report))
+    return report
+
+
+def _per_unit_error(curves: list[dict]) -> np.ndarray:
+    return np.array([
+        np.linalg.norm(np.asarray(c["measured"]) - np.asarray(c["model"]))
+        / max(np.linalg.norm(c["measured"]), 1e-300) for c in curves
+    ])
+
+
+def _write_recording(result: dict, path: Path) -> None:
+    from datagen.viz.diagnosis import log_diagnosis
+
+    curves = result["_curves"]
+    before, after = curves["baseline"], curves.get("with_effect")
+    n_t = min(len(c["t_s"]) for c in before)
+    stack = lambda cs: np.column_stack([np.asarray(c["model"])[:n_t] for c in cs])  # noqa: E731
+    scale = before[0].get("plot_scale", 1.0)
+    with_effect = result["with_effect"]
+    log_diagnosis(
+        path, model=result["model"], t_s=np.asarray(before[0]["t_s"])[:n_t],
+        measured=np.column_stack([np.asarray(c["measured"])[:n_t] for c in before]) * scale,
+        before=stack(before) * scale,
+        after=None if after is None else stack(after) * scale,
+        segment_labels=[c["label"] for c in before],
+        residual_before=_per_unit_error(before),
+        residual_after=None if after is None else _per_unit_error(after),
+        error_before=result["baseline"]["error"],
+        error_after=None if with_effect is None else with_effect["error"],
+        effect=None if with_effect is None else with_effect["effect"],
+        ranking=[(r["effect"], r["score"]) for r in result["ranking"]],
+        channel_names=[c["label"] for c in before],
+        units=before[0].get("plot_unit", ""),
+    )
+
+
+def _fmt(x, spec=".4g"):
+    return "n/a" if x is None else format(x, spec)
+
+
+def render_markdown(report: dict) -> str:
+    b, w = report["baseline"], report["with_effect"]
+    lines = [
+        f"# Diagnosis of the {report['model']} model", "",
+        f"Fitting units: {', '.join(b['fit_units'])}; held out: {', '.join(b['heldout_units'])}.",
+        f"Noise estimated from the data: {_fmt(b['noise_sd'], '.3g')} (SI).", "",
+        "## Baseline", "",
+        f"- error (relative RMS, fitting units): {_fmt(b['error'])}",
+        f"- held-out error: {_fmt(b['heldout_error'])}",
+        f"- chi^2/dof: {_fmt(b['chi2_per_dof'], '.3g')} (1 means the misfit is noise)",
+        "- parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in b["parameters"].items()),
+        "", "### Where the baseline fails", "", "```",
+        json.dumps(b["localise"], indent=1)[:3000], "```", "",
+        "## Candidate effects (best first)", "",
+        "| effect | score (held-out reduction) | screen nR^2 | strength | 95% CI | held-out error | dAICc | accepted |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in report["ranking"]:
+        lines.append(
+            f"| {r['effect']} | {_fmt(r['score'], '.3f')} | {_fmt(r['screen_score_nR2'], '.3g')} "
+            f"| {_fmt(r['strength'])} | [{_fmt(r['ci95'][0], '.3g')}, {_fmt(r['ci95'][1], '.3g')}] "
+            f"| {_fmt(r['heldout_error'])} | {_fmt(r['delta_aicc'], '.1f')} | "
+            f"{'yes' if r['accepted'] else 'no: ' + '; '.join(r['rejected_because'])} |"
+        )
+    lines += ["", "## Decision", ""]
+    if report["missing_effect"]:
+        lines.append(f"Missing effect: **{report['missing_effect']}**.")
+    else:
+        lines.append("No candidate explains the misfit on held-out data (missing_effect: null).")
+    if w is not None:
+        lines += [
+            "", f"With `{w['effect']}` at strength {_fmt(w['strength'])} "
+            f"(95% CI [{_fmt(w['ci95'][0], '.3g')}, {_fmt(w['ci95'][1], '.3g')}])"
+            + (" (added by the user)" if w.get("added_by_user") else "") + ":",
+            f"- error {_fmt(b['error'])} -> {_fmt(w['error'])}",
+            f"- held-out error {_fmt(b['heldout_error'])} -> {_fmt(w['heldout_error'])}",
+        ]
+    lines += ["", "![measured vs model](signals.png)", "", "![residual map](residual_map.png)", "",
+              "The Rerun recording of the same is `diagnosis.rrd`."]
+    return "\n".join(lines) + "\n"
