@@ -1,1 +1,19 @@
-"""Package."""
+"""Parquet databases: schema and metadata, atomic shards, dataset card, streaming readers."""
+
+from datagen.io.card import compute_stats, write_card
+from datagen.io.dataset import DatasetInfo, content_sha256, iter_batches, open_dataset, read_table
+from datagen.io.schema import SCHEMA_VERSION, TableLayout, decode_metadata, rows_to_table
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "DatasetInfo",
+    "TableLayout",
+    "compute_stats",
+    "content_sha256",
+    "decode_metadata",
+    "iter_batches",
+    "open_dataset",
+    "read_table",
+    "rows_to_table",
+    "write_card",
+]

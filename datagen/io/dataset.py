@@ -1,0 +1,85 @@
+"""Reading a trunklab database without loading it whole.
+
+``open_dataset(dir)`` returns a :class:`DatasetInfo` (decoded ``trunklab.*`` metadata, the
+Arrow schema, the shard files); ``iter_batches(dir, columns=...)`` streams record batches
+shard by shard, which is how surrogate training reads databases larger than memory.
+``content_sha256(dir)`` recomputes the data hash that the card's ``stats.json`` records.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from datagen.errors import InputError
+from datagen.io.schema import decode_metadata
+from datagen.io.shards import DATA_DIR, shard_files
+
+
+@dataclass(frozen=True)
+class DatasetInfo:
+    path: Path
+    metadata: dict  # schema_version, model, labels, inputs, outputs, series, provenance
+    schema: pa.Schema
+    files: tuple[Path, ...]
+
+    @property
+    def n_rows(self) -> int:
+        return sum(pq.ParquetFile(f).metadata.num_rows for f in self.files)
+
+    def series_length(self, column: str) -> int:
+        return self.schema.field(column).type.list_size
+
+
+def open_dataset(path: str | Path) -> DatasetInfo:
+    path = Path(path)
+    files = tuple(shard_files(path))
+    if not files:
+        raise InputError(f"{path}: no database shards under {DATA_DIR}/ (not a trunklab database)")
+    schema = pq.read_schema(files[0])
+    metadata = decode_metadata(schema)
+    if "schema_version" not in metadata:
+        raise InputError(f"{files[0]}: no trunklab.schema_version metadata")
+    return DatasetInfo(path=path, metadata=metadata, schema=schema, files=files)
+
+
+def iter_batches(
+    path: str | Path, columns: Sequence[str] | None = None, batch_size: int = 4096
+) -> Iterator[pa.RecordBatch]:
+    """Record batches of the database in (sample_id, condition_id) order, one shard at a time."""
+    info = open_dataset(path)
+    if columns is not None:
+        unknown = [c for c in columns if c not in info.schema.names]
+        if unknown:
+            raise InputError(f"{path}: no column(s) {', '.join(unknown)}")
+    for file in info.files:
+        yield from pq.ParquetFile(file).iter_batches(batch_size=batch_size, columns=columns)
+
+
+def read_table(path: str | Path, columns: Sequence[str] | None = None) -> pa.Table:
+    info = open_dataset(path)
+    tables = [pq.read_table(f, columns=columns) for f in info.files]
+    return pa.concat_tables(tables).replace_schema_metadata(info.schema.metadata)
+
+
+def table_digest(table: pa.Table) -> bytes:
+    """Bytes identifying a table's data: Arrow IPC of its columns, metadata stripped."""
+    table = table.replace_schema_metadata(None).combine_chunks()
+    sink = pa.BufferOutputStream()
+    with pa.ipc.new_stream(sink, table.schema) as writer:
+        writer.write_table(table)
+    return sink.getvalue().to_pybytes()
+
+
+def content_sha256(path: str | Path) -> str:
+    """SHA-256 over the shards' data in shard order; provenance metadata is excluded so that
+    the hash says whether two databases hold the same numbers, whoever made them."""
+    digest = hashlib.sha256()
+    for file in open_dataset(path).files:
+        digest.update(table_digest(pq.read_table(file)))
+    return digest.hexdigest()

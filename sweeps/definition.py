@@ -1,0 +1,158 @@
+"""Sweep definitions: TOML files validated on load into a frozen :class:`Definition`.
+
+``load_definition(path)`` parses with ``tomllib``, rejects unknown keys, checks every value's
+type and physical range, and raises :class:`~datagen.errors.InputError` whose message names
+the file and the key path (``quickstart.toml: parameters.damping_ratio.hi: ...``). Nothing in
+a definition is ever evaluated as code. The format is documented key by key in
+docs/sweeps.md; the model-specific tables ``[base]``, ``[task]`` and ``[outputs]`` are read by
+the model's adapter (``sweeps/adapters``).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from datagen.errors import InputError
+from datagen.io.provenance import sha256_bytes
+from sweeps.adapters import MODELS, Adapter, get_adapter
+from sweeps.correlation import correlation_matrix, is_positive_definite
+from sweeps.distributions import Distribution, Fixed, parse_distribution
+from sweeps.keys import Table
+from sweeps.samplers import SAMPLERS
+
+DEFAULT_SEED = 0
+DEFAULT_SAMPLER = "sobol"
+DEFAULT_SHARD_SIZE = 16
+
+
+@dataclass(frozen=True)
+class Definition:
+    path: str
+    sha256: str  # of the file's bytes
+    name: str
+    description: str
+    model: str
+    n_samples: int
+    seed: int
+    sampler: str
+    shard_size: int
+    parameters: tuple[tuple[str, Distribution], ...]
+    correlations: tuple[tuple[str, str, float], ...]
+    effects: tuple[tuple[str, float], ...]  # fixed strengths from [effects]
+    base: dict = field(default_factory=dict)
+    task: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+
+    @property
+    def swept(self) -> list[str]:
+        """Parameters that vary, in definition order: the sampler's dimensions."""
+        return [n for n, d in self.parameters if not isinstance(d, Fixed)]
+
+    def distribution(self, name: str) -> Distribution:
+        return dict(self.parameters)[name]
+
+
+def load_definition(path: str | Path, adapter: Adapter | None = None) -> Definition:
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the definition ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    return parse_definition(data, path, sha256_bytes(raw), adapter)
+
+
+def parse_definition(data: dict, path: Path, sha256: str, adapter: Adapter | None = None):
+    top = Table(data, path.name)
+    sweep = top.take_table("sweep", required=True)
+    model = sweep.take_str("model", choices=MODELS)
+    adapter = adapter or get_adapter(model)
+    name = sweep.take_str("name", default=path.stem)
+    description = sweep.take_str("description", default="")
+    n_samples = sweep.take_int("n_samples", minimum=1)
+    seed = sweep.take_int("seed", default=DEFAULT_SEED, minimum=0)
+    sampler = sweep.take_str("sampler", default=DEFAULT_SAMPLER, choices=SAMPLERS)
+    shard_size = sweep.take_int("shard_size", default=DEFAULT_SHARD_SIZE, minimum=1)
+    sweep.done()
+
+    specs = adapter.parameter_specs()
+    parameters = _parse_parameters(top.take_table("parameters"), specs)
+    correlations = _parse_correlations(top, parameters)
+    effects = _parse_effects(top.take_table("effects"), model, parameters)
+    if sampler == "saltelli":
+        if correlations:
+            raise top.error("correlations", "Sobol' indices need independent inputs; "
+                            "remove correlations or use another sampler")
+        if n_samples & (n_samples - 1):
+            raise sweep.error("n_samples", f"the saltelli sampler needs a power of 2, got {n_samples}")
+    base = adapter.parse_base(top.take_table("base"))
+    task = adapter.parse_task(top.take_table("task"))
+    outputs = adapter.parse_outputs(top.take_table("outputs"))
+    top.done()
+    return Definition(
+        path=str(path), sha256=sha256, name=name, description=description, model=model,
+        n_samples=n_samples, seed=seed, sampler=sampler, shard_size=shard_size,
+        parameters=parameters, correlations=correlations, effects=effects,
+        base=base, task=task, outputs=outputs,
+    )
+
+
+def _parse_parameters(table: Table, specs: dict) -> tuple:
+    parameters = []
+    for name in table.keys():
+        sub = table.take_table(name)
+        if name not in specs:
+            raise table.error(name, f"unknown parameter; known: {', '.join(sorted(specs))}")
+        dist = parse_distribution(sub)
+        lo, hi = dist.support()
+        spec = specs[name]
+        if not spec.contains(lo, hi):
+            reach = f"{lo:g}" if lo == hi else f"[{lo:g}, {hi:g}]"
+            raise table.error(name, f"values reach {reach}, outside the physical range "
+                              f"{spec.range_text()} of {name} ({spec.description})")
+        parameters.append((name, dist))
+    table.done()
+    return tuple(parameters)
+
+
+def _parse_correlations(top: Table, parameters: tuple) -> tuple:
+    swept = [n for n, d in parameters if not isinstance(d, Fixed)]
+    pairs = []
+    for entry in top.take_tables("correlations"):
+        between = entry.take_strs("between")
+        rho = entry.take_float("rho")
+        entry.done()
+        if len(between) != 2 or between[0] == between[1]:
+            raise entry.error("between", "expected two different parameter names")
+        for name in between:
+            if name not in swept:
+                raise entry.error("between", f"{name!r} is not a swept (non-fixed) parameter")
+        if not -1.0 < rho < 1.0:
+            raise entry.error("rho", f"must lie in (-1, 1), got {rho}")
+        pairs.append((between[0], between[1], rho))
+    if pairs and not is_positive_definite(correlation_matrix(swept, pairs)):
+        raise top.error("correlations", "the correlation matrix is not positive definite")
+    return tuple(pairs)
+
+
+def _parse_effects(table: Table, model: str, parameters: tuple) -> tuple:
+    from datagen.effects import make_effect
+
+    swept_names = {n for n, _ in parameters}
+    effects = []
+    for name in table.keys():
+        strength = table.take_float(name)
+        if f"effect_{name}" in swept_names:
+            raise table.error(name, f"also given as parameter effect_{name}; give it once")
+        try:
+            make_effect(name, strength, model=model)
+        except InputError as exc:
+            raise table.error(name, str(exc)) from None
+        effects.append((name, strength))
+    table.done()
+    return tuple(effects)

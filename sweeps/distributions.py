@@ -1,0 +1,165 @@
+"""Marginal distributions of swept parameters, as inverse CDFs of a unit-cube coordinate.
+
+Every distribution maps a uniform coordinate ``u`` in (0, 1) to a value with ``ppf(u)``, so
+any sampler (Sobol, Latin hypercube, random, Saltelli) and the Gaussian copula of
+:mod:`sweeps.correlation` compose with any marginal. ``support()`` is the closed interval the
+draws can reach: normal and lognormal draws are limited to ±6 standard deviations of the
+underlying normal (a probability of 2e-9 outside), which makes the physical-range check of a
+definition exact: the support must lie inside the parameter's physical range.
+
+Kinds and their keys (docs/sweeps.md): fixed(value), uniform(lo, hi), normal(mean, std),
+truncnormal(mean, std, lo, hi), lognormal(median, sigma), choice(values[, weights]).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from sweeps.keys import Table
+
+TAIL_SIGMAS = 6.0
+_U_LO, _U_HI = float(stats.norm.cdf(-TAIL_SIGMAS)), float(stats.norm.cdf(TAIL_SIGMAS))
+
+
+@dataclass(frozen=True)
+class Fixed:
+    value: float
+    kind = "fixed"
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(u), self.value)
+
+    def support(self) -> tuple[float, float]:
+        return self.value, self.value
+
+
+@dataclass(frozen=True)
+class Uniform:
+    lo: float
+    hi: float
+    kind = "uniform"
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        return self.lo + (self.hi - self.lo) * np.asarray(u)
+
+    def support(self) -> tuple[float, float]:
+        return self.lo, self.hi
+
+
+@dataclass(frozen=True)
+class Normal:
+    mean: float
+    std: float
+    kind = "normal"
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        return self.mean + self.std * stats.norm.ppf(np.clip(u, _U_LO, _U_HI))
+
+    def support(self) -> tuple[float, float]:
+        return self.mean - TAIL_SIGMAS * self.std, self.mean + TAIL_SIGMAS * self.std
+
+
+@dataclass(frozen=True)
+class TruncNormal:
+    mean: float
+    std: float
+    lo: float
+    hi: float
+    kind = "truncnormal"
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        a, b = (self.lo - self.mean) / self.std, (self.hi - self.mean) / self.std
+        return stats.truncnorm.ppf(np.asarray(u), a, b, loc=self.mean, scale=self.std)
+
+    def support(self) -> tuple[float, float]:
+        return self.lo, self.hi
+
+
+@dataclass(frozen=True)
+class LogNormal:
+    median: float
+    sigma: float  # standard deviation of ln(value)
+    kind = "lognormal"
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        return self.median * np.exp(self.sigma * stats.norm.ppf(np.clip(u, _U_LO, _U_HI)))
+
+    def support(self) -> tuple[float, float]:
+        spread = math.exp(TAIL_SIGMAS * self.sigma)
+        return self.median / spread, self.median * spread
+
+
+@dataclass(frozen=True)
+class Choice:
+    values: tuple[float, ...]
+    weights: tuple[float, ...]  # normalised to sum 1
+    kind = "choice"
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        edges = np.cumsum(self.weights)[:-1]
+        return np.asarray(self.values)[np.searchsorted(edges, np.asarray(u), side="right")]
+
+    def support(self) -> tuple[float, float]:
+        return min(self.values), max(self.values)
+
+
+Distribution = Fixed | Uniform | Normal | TruncNormal | LogNormal | Choice
+KINDS = ("fixed", "uniform", "normal", "truncnormal", "lognormal", "choice")
+
+
+def _positive(table: Table, key: str) -> float:
+    value = table.take_float(key)
+    if value <= 0:
+        raise table.error(key, f"must be > 0, got {value}")
+    return value
+
+
+def _ordered(table: Table) -> tuple[float, float]:
+    lo, hi = table.take_float("lo"), table.take_float("hi")
+    if not lo < hi:
+        raise table.error("lo", f"lo must be < hi, got lo={lo} > hi={hi}" if lo > hi
+                          else f"lo must be < hi, got lo = hi = {lo} (use dist = \"fixed\")")
+    return lo, hi
+
+
+def parse_distribution(table: Table) -> Distribution:
+    """Read one ``[parameters.NAME]`` table; unknown kinds and keys are errors."""
+    kind = table.take_str("dist")
+    if kind not in KINDS:
+        raise table.error("dist", f"unknown distribution {kind!r}; known: {', '.join(KINDS)}")
+    if kind == "fixed":
+        dist: Distribution = Fixed(table.take_float("value"))
+    elif kind == "uniform":
+        dist = Uniform(*_ordered(table))
+    elif kind == "normal":
+        dist = Normal(table.take_float("mean"), _positive(table, "std"))
+    elif kind == "truncnormal":
+        mean, std = table.take_float("mean"), _positive(table, "std")
+        lo, hi = _ordered(table)
+        if not lo <= mean <= hi:
+            raise table.error("mean", f"mean {mean} outside [lo, hi] = [{lo}, {hi}]")
+        dist = TruncNormal(mean, std, lo, hi)
+    elif kind == "lognormal":
+        dist = LogNormal(_positive(table, "median"), _positive(table, "sigma"))
+    else:
+        values = table.take_floats("values")
+        weights = table.take_floats("weights", default=None, length=len(values))
+        weights = weights or (1.0,) * len(values)
+        if any(w < 0 for w in weights) or sum(weights) <= 0:
+            raise table.error("weights", "weights must be >= 0 with a positive sum")
+        total = sum(weights)
+        dist = Choice(values, tuple(w / total for w in weights))
+    table.done()
+    return dist
+
+
+def describe(dist: Distribution) -> dict:
+    """A JSON-ready description: the kind and its keys, as in the definition."""
+    from dataclasses import asdict
+
+    return {"dist": dist.kind, **{k: (list(v) if isinstance(v, tuple) else v)
+                                  for k, v in asdict(dist).items()}}

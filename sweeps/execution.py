@@ -1,0 +1,68 @@
+"""Engines that compute shards: in-process, a local process pool, or a Dask cluster.
+
+Every engine yields ``(shard_index, table)`` pairs as shards finish, in any order; the
+runner writes them. Workers only compute: they return Arrow tables and never touch the
+output directory, so a Dask cluster needs no shared filesystem and a killed sweep never
+leaves a half-written shard. The result of a shard depends only on its task, so the engine
+and the worker count cannot change the data.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+import pyarrow as pa
+
+from datagen.errors import InputError
+from datagen.io.schema import rows_to_table
+from sweeps.plan import ShardTask
+
+
+def compute_shard(task: ShardTask) -> tuple[int, pa.Table]:
+    rows = task.adapter.run_shard(task.definition, task.samples, task.conditions)
+    schema = task.adapter.layout(task.definition).arrow_schema()
+    return task.index, rows_to_table(rows, schema)
+
+
+def iter_serial(tasks: list[ShardTask]) -> Iterator[tuple[int, pa.Table]]:
+    for task in tasks:
+        yield compute_shard(task)
+
+
+def iter_pool(tasks: list[ShardTask], workers: int) -> Iterator[tuple[int, pa.Table]]:
+    # fork: workers inherit the imported model code instead of re-importing it per process.
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = [pool.submit(compute_shard, task) for task in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def connect(address: str, timeout_s: float = 10.0):
+    from distributed import Client
+
+    if "://" not in address:
+        raise InputError(f"--scheduler {address!r}: expected an address like tcp://HOST:PORT")
+    try:
+        return Client(address, timeout=timeout_s)
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"--scheduler {address}: cannot connect ({exc})") from None
+
+
+def iter_dask(tasks: list[ShardTask], address: str) -> Iterator[tuple[int, pa.Table]]:
+    from distributed import as_completed as dask_completed
+
+    client = connect(address)
+    try:
+        keys = [f"trunklab-shard-{t.definition.sha256[:12]}-{t.index:05d}" for t in tasks]
+        futures = client.map(compute_shard, tasks, key=keys, pure=False)
+        for _future, result in dask_completed(futures, with_results=True):
+            yield result
+    finally:
+        client.close()
