@@ -1,0 +1,226 @@
+"""Train one surrogate on one sweep database and write its checkpoint directory.
+
+Seeded and deterministic: the same database, surrogate, seed and device give the same
+weights bit for bit (``torch.manual_seed``, deterministic algorithms, a numpy generator for
+every shuffle). CPU by default, CUDA when present. The loss is the mean squared error of the
+normalised outputs, each output block weighted equally unless the spec says otherwise, so it
+is a sum of relative errors. Early stopping keeps the weights of the best validation epoch
+and stops after ``patience`` epochs without improvement. The training split is streamed each
+epoch unless it fits in ``cache_limit_bytes``; then it is kept in memory (same result,
+faster).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from surrogates.checkpoint import Surrogate, save_checkpoint
+from surrogates.data import SplitFractions, iter_columns, iter_minibatches, load_split, encode
+from surrogates.data import split_statistics
+from surrogates.database import open_database
+from surrogates.features import block_slices
+from surrogates.metrics import heldout_errors
+from surrogates.models import build_spec
+from surrogates.models.network import SurrogateNet
+
+EpochCallback = Callable[[int, float, float], None]
+
+#: Epoch budgets per surrogate; early stopping usually ends sooner.
+DEFAULT_EPOCHS = {
+    "human-forward": 600,
+    "human-inverse": 400,
+    "elephant-forward": 400,
+    "elephant-inverse": 400,
+}
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 400
+    batch_size: int = 128
+    learning_rate: float = 2e-3
+    min_learning_rate: float = 2e-5
+    weight_decay: float = 1e-6
+    patience: int = 60
+    seed: int = 0
+    val_fraction: float = 0.15
+    test_fraction: float = 0.15
+    cache_limit_bytes: int = 512 * 2**20
+
+
+def pick_device() -> str:
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def train_surrogate(
+    db_dir,
+    model_name: str,
+    out_dir,
+    epochs: int | None = None,
+    seed: int = 0,
+    progress: bool = True,
+    on_epoch: EpochCallback | None = None,
+    config: TrainConfig | None = None,
+) -> dict:
+    """Train ``model_name`` on the database at ``db_dir``; write the checkpoint to ``out_dir``.
+
+    ``on_epoch(epoch, train_loss, val_loss)`` is called after every epoch (e.g. to log the
+    loss curves to Rerun). Returns the metrics written to ``out_dir/metrics.json``.
+    """
+    cfg = config or TrainConfig()
+    cfg = replace(cfg, seed=seed, epochs=epochs or DEFAULT_EPOCHS.get(model_name, cfg.epochs))
+    if cfg.epochs < 1:
+        from datagen.errors import InputError
+
+        raise InputError(f"--epochs {cfg.epochs}: must be at least 1")
+    db = open_database(db_dir)
+    spec = build_spec(model_name, db)
+    fractions = SplitFractions(val=cfg.val_fraction, test=cfg.test_fraction)
+    input_norm, output_norm, counts = split_statistics(db, spec, fractions)
+    device = pick_device()
+
+    previous_determinism = torch.are_deterministic_algorithms_enabled()
+    torch.use_deterministic_algorithms(True)
+    try:
+        torch.manual_seed(cfg.seed)
+        rng = np.random.default_rng(cfg.seed)
+        net = SurrogateNet(spec.n_inputs, spec.n_outputs, spec.hidden).to(device)
+        weights = torch.as_tensor(_column_weights(spec), dtype=torch.float32, device=device)
+        row_bytes = 8 * (spec.n_inputs + spec.n_outputs)
+        cached = (counts["train"] + counts["val"]) * row_bytes <= cfg.cache_limit_bytes
+
+        def tensors(x, y):
+            return (
+                torch.as_tensor(input_norm.apply(x), dtype=torch.float32, device=device),
+                torch.as_tensor(output_norm.apply(y), dtype=torch.float32, device=device),
+            )
+
+        if cached:
+            train_x, train_y = tensors(*load_split(db, spec, "train", fractions)[:2])
+            val_x, val_y = tensors(*load_split(db, spec, "val", fractions)[:2])
+
+        def train_batches():
+            if cached:
+                perm = torch.as_tensor(rng.permutation(len(train_x)), device=device)
+                for start in range(0, len(perm), cfg.batch_size):
+                    idx = perm[start : start + cfg.batch_size]
+                    yield train_x[idx], train_y[idx]
+            else:
+                for x, y in iter_minibatches(db, spec, fractions, rng, cfg.batch_size):
+                    yield tensors(x, y)
+
+        def val_batches():
+            if cached:
+                yield val_x, val_y
+            else:
+                for columns in iter_columns(db, spec, "val", fractions):
+                    yield tensors(*encode(spec, columns))
+
+        optimiser = torch.optim.AdamW(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
+            optimiser, T_max=cfg.epochs, eta_min=cfg.min_learning_rate
+        )
+        history = {"train_loss": [], "val_loss": []}
+        best = (np.inf, 0, None)
+        started = time.perf_counter()
+        bar = _progress(cfg.epochs, f"train {model_name}", progress)
+        for epoch in range(1, cfg.epochs + 1):
+            net.train()
+            total, n = 0.0, 0
+            for x, y in train_batches():
+                optimiser.zero_grad()
+                loss = _loss(net(x), y, weights)
+                loss.backward()
+                optimiser.step()
+                total += float(loss.detach()) * len(x)
+                n += len(x)
+            schedule.step()
+            train_loss = total / max(n, 1)
+            val_loss = _evaluate_loss(net, val_batches(), weights)
+            history["train_loss"].append(train_loss)
+            history["val_loss"].append(val_loss)
+            if on_epoch is not None:
+                on_epoch(epoch, train_loss, val_loss)
+            if val_loss < best[0]:
+                state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+                best = (val_loss, epoch, state)
+            bar.update(1)
+            bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}")
+            if epoch - best[1] >= cfg.patience:
+                break
+        bar.close()
+        seconds = time.perf_counter() - started
+        net.load_state_dict(best[2])
+        net.eval()
+    finally:
+        torch.use_deterministic_algorithms(previous_determinism)
+
+    surrogate = Surrogate(
+        spec=spec,
+        net=net,
+        input_norm=input_norm,
+        output_norm=output_norm,
+        config={
+            "surrogate": model_name,
+            "train": asdict(cfg),
+            "database": {
+                "path": str(db.path),
+                "model": db.model,
+                "schema_version": db.schema_version,
+                "content_sha256": db.content_sha256,
+                "group_column": db.group_column,
+            },
+            "device": device,
+            "torch_version": torch.__version__,
+        },
+    )
+    x_test, _, raw_test = load_split(db, spec, "test", fractions)
+    test_errors = heldout_errors(spec.outputs, surrogate.predict(raw_test), raw_test)
+    metrics = {
+        "surrogate": model_name,
+        "rows": counts,
+        "epochs_run": len(history["val_loss"]),
+        "best_epoch": best[1],
+        "best_val_loss": best[0],
+        "train_seconds": seconds,
+        "device": device,
+        "cached_in_memory": cached,
+        "heldout": test_errors,
+        "history": history,
+    }
+    save_checkpoint(Path(out_dir), surrogate, metrics)
+    return metrics
+
+
+def _column_weights(spec) -> np.ndarray:
+    """Per output column: block weight / block width, normalised to sum to 1."""
+    w = np.zeros(spec.n_outputs)
+    for block, sl in zip(spec.outputs, block_slices(spec.outputs)):
+        w[sl] = spec.output_weights.get(block.column, 1.0) / block.width
+    return w / w.sum()
+
+
+def _loss(pred: torch.Tensor, target: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
+    return (((pred - target) ** 2) * weights).sum(dim=1).mean()
+
+
+def _evaluate_loss(net, batches, weights) -> float:
+    net.eval()
+    total, n = 0.0, 0
+    with torch.no_grad():
+        for x, y in batches:
+            total += float(_loss(net(x), y, weights)) * len(x)
+            n += len(x)
+    return total / max(n, 1)
+
+
+def _progress(total: int, desc: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not enabled, leave=False)
