@@ -6,7 +6,7 @@ freshly started viewer and ``connect`` (a gRPC URL such as
 ``rerun+http://127.0.0.1:9876/proxy``) a running one. When the viewer cannot start, the
 file is still written and ``note`` is a one-line message saying why; it is ``None`` when
 everything asked for is in place. ``close_recording`` flushes and detaches every sink, so a
-file can be read back at once.
+file can be read back at once; it returns a one-line note when a viewer was unreachable.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def viewer_unavailable_reason() -> str | None:
     return None
 
 
-def _normalise_connect_url(address: str) -> str:
+def normalise_connect_url(address: str) -> str:
     """Accept ``host:port`` as shorthand for the viewer's gRPC proxy URL."""
     if "://" in address:
         return address
@@ -86,14 +86,23 @@ def open_recording(
             where = f"; the recording is still written to {rrd_path}" if rrd_path else ""
             note = f"--spawn: no viewer can start: {reason}{where}"
     if connect:
-        sinks.append(rr.GrpcSink(_normalise_connect_url(connect)))
+        sinks.append(rr.GrpcSink(normalise_connect_url(connect)))
     if not sinks:
         raise InputError("a recording needs a sink: give an .rrd path, --spawn or --connect")
     stream.set_sinks(*sinks, default_blueprint=blueprint)
     return stream, note
 
 
-def close_recording(stream: rr.RecordingStream) -> None:
-    """Flush everything buffered and detach the sinks (the file is complete afterwards)."""
-    stream.flush()
+def close_recording(stream: rr.RecordingStream) -> str | None:
+    """Flush everything buffered and detach the sinks (the file is complete afterwards).
+
+    Returns ``None``, or a one-line message when a viewer sink could not be reached: the
+    file sink is written regardless, so an absent viewer never loses the recording.
+    """
+    note = None
+    try:
+        stream.flush(timeout_sec=10.0)
+    except RuntimeError as exc:
+        note = f"the viewer could not be reached ({exc}); the file sink is complete"
     stream.disconnect()
+    return note

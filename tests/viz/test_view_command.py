@@ -1,0 +1,42 @@
+"""``trunklab view``: summaries anywhere, a one-line refusal where no viewer can start."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from datagen.cli import main
+from datagen.viz.human import log_t8_signals
+from datagen.viz.recording import close_recording, open_recording
+
+
+def _write(path):
+    stream, _ = open_recording("trunklab_test", path)
+    log_t8_signals(stream, np.linspace(0, 1, 5), np.zeros(5), np.ones(5))
+    close_recording(stream)
+
+
+def test_summary_lists_entities_of_every_file_in_a_folder(tmp_path, capsys):
+    _write(tmp_path / "a.rrd")
+    _write(tmp_path / "nested" / "b.rrd")
+    assert main(["view", str(tmp_path), "--summary"]) == 0
+    out = capsys.readouterr().out
+    assert "a.rrd" in out and "b.rrd" in out and "/human/signals/t8_displacement_mm  rows=5" in out
+
+
+def test_no_viewer_is_exit_2_with_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    _write(tmp_path / "a.rrd")
+    assert main(["view", str(tmp_path / "a.rrd")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no viewer can start" in err[0]
+
+
+def test_missing_or_empty_paths_are_exit_2(tmp_path, capsys):
+    assert main(["view", str(tmp_path / "nope.rrd")]) == 2
+    assert main(["view", str(tmp_path)]) == 2  # a folder without recordings
+    (tmp_path / "x.txt").write_text("hello")
+    assert main(["view", str(tmp_path / "x.txt")]) == 2
+    (tmp_path / "broken.rrd").write_bytes(b"not a recording")
+    assert main(["view", str(tmp_path / "broken.rrd"), "--summary"]) == 2
