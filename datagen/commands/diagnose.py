@@ -1,0 +1,38 @@
+"""``trunklab diagnose human|elephant --measurements FILE --out DIR [--add EFFECT]``.
+
+Calibrates the baseline, localises the misfit, ranks every candidate effect, decides on
+held-out data and writes DIR/report.json, DIR/report.md, PNG plots and DIR/diagnosis.rrd.
+``--add EFFECT`` refits with that effect whatever the decision.
+"""
+
+from __future__ import annotations
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("diagnose", help="find the effect a model is missing")
+    parser.add_argument("model", choices=("human", "elephant"))
+    parser.add_argument("--measurements", required=True, help="CSV or Parquet file")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--add", default=None, help="refit with this effect regardless")
+    parser.add_argument("--no-progress", action="store_true")
+    parser.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    import sys
+
+    from datagen.diagnosis.run import diagnose
+
+    report = diagnose(args.model, args.measurements, args.out, add=args.add,
+                      progress=not args.no_progress)
+    for warning in report.get("warnings", []):
+        print(f"warning: {warning}", file=sys.stderr)
+    b, w = report["baseline"], report["with_effect"]
+    line = (f"baseline error {b['error']:.4g}, held-out {b['heldout_error']:.4g}; "
+            f"missing effect: {report['missing_effect'] or 'none'}")
+    if w is not None:
+        line += (f"; with {w['effect']} = {w['strength']:.4g}: error {w['error']:.4g}, "
+                 f"held-out {w['heldout_error']:.4g}")
+    print(line)
+    print(f"report: {args.out}/report.md")
+    return 0

@@ -1,0 +1,140 @@
+"""The human adapter of the diagnosis loop: T8 step responses driven by the measured force.
+
+Baseline parameters are those calibration adjusts (``stiffness_scale``, ``mass_scale``,
+``damping_ratio`` of :class:`datagen.human.parameters.TrunkParameters`); candidates are the
+registered human effects. Every trial of the subject is simulated in one batched call with
+its own measured ``force_N`` as input (trials of unequal length are padded with their last
+force value: the model is causal, so truncating the padded response is exact). Held-out
+units are whole force levels: with trials sorted by force, every second one from the
+second on (60/100/140 N fit, 80/120 N held out for the default five levels), so the fit
+spans the full amplitude range and the held-out levels test it in between.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from datagen.diagnosis.human_localise import localise_human
+from datagen.diagnosis.metrics import noise_sd_from_differences
+from datagen.effects import effect_names, make_effect
+from datagen.errors import InputError
+from datagen.measurements.human_series import HumanSeries
+
+STIFFNESS_RANGE = (0.05, 20.0)
+MASS_RANGE = (0.05, 20.0)
+DAMPING_RANGE = (0.01, 0.9)
+
+
+def _trunk(anthropometry, x, effects):
+    from datagen.human import HumanTrunk, TrunkParameters
+
+    params = TrunkParameters(stiffness_scale=float(x[0]), mass_scale=float(x[1]),
+                             damping_ratio=float(x[2]))
+    return HumanTrunk(anthropometry, params, effects=tuple(effects))
+
+
+class HumanDiagnosisModel:
+    """Diagnosis adapter for one subject's step-response trials."""
+
+    model = "human"
+    base_names = ("stiffness_scale", "mass_scale", "damping_ratio")
+    base_lower = np.array([STIFFNESS_RANGE[0], MASS_RANGE[0], DAMPING_RANGE[0]])
+    base_upper = np.array([STIFFNESS_RANGE[1], MASS_RANGE[1], DAMPING_RANGE[1]])
+    base_step = np.array([1e-3, 1e-3, 1e-4])
+
+    def __init__(self, series: HumanSeries, candidates: tuple[str, ...] | None = None):
+        from datagen.human import Anthropometry
+
+        subjects = series.subjects
+        if len(subjects) != 1:
+            raise InputError(f"human time series: one subject per file, found {', '.join(subjects)}")
+        self.trials = series.trials
+        if len(self.trials) < 2:
+            raise InputError("human time series: at least 2 trials (force levels) are needed "
+                             "to hold one out")
+        dts = {round(t.dt_s, 12) for t in self.trials}
+        if len(dts) != 1:
+            raise InputError("human time series: all trials must share one sampling interval")
+        self.dt_s = self.trials[0].dt_s
+        first = self.trials[0]
+        self.anthropometry = Anthropometry(age_y=first.age_y, mass_kg=first.mass_kg,
+                                           height_cm=first.height_cm).validate()
+        self.candidates = tuple(candidates or effect_names("human"))
+        self.unit_labels = tuple(f"{t.trial} ({t.force_max_N:g} N)" for t in self.trials)
+        self.sigma = float(np.median([noise_sd_from_differences(t.displacement_m)
+                                      for t in self.trials]))
+        if not self.sigma > 0:
+            self.sigma = 1e-6  # noise-free synthetic data: any positive scale will do
+        self.n_max = max(t.n_samples for t in self.trials)
+        self.forces = np.stack([np.pad(t.force_N, (0, self.n_max - t.n_samples), mode="edge")
+                                for t in self.trials])
+        self.base_x0 = self._initial_guess()
+
+    # --- the adapter interface -------------------------------------------------------
+    def split(self):
+        n = len(self.trials)
+        held = list(range(1, n, 2)) if n >= 3 else [n - 1]
+        fit = [i for i in range(n) if i not in held]
+        return fit, held
+
+    def data(self, units):
+        return np.concatenate([self.trials[i].displacement_m for i in units])
+
+    def predict(self, units, base_x, effect, strengths):
+        base_x = np.atleast_2d(base_x)
+        out = []
+        for x, theta in zip(base_x, np.broadcast_to(strengths, (len(base_x),))):
+            effects = () if effect is None or theta == 0.0 else (make_effect(effect, float(theta)),)
+            response = _trunk(self.anthropometry, x, effects).simulate(self.forces[units], self.dt_s)
+            disp = np.asarray(response.t8_displacement_m).reshape(len(units), -1)
+            out.append(np.concatenate([disp[k, : self.trials[i].n_samples]
+                                       for k, i in enumerate(units)]))
+        return np.stack(out)
+
+    def localise(self, units, residual):
+        return localise_human([self.trials[i] for i in units], residual, self.sigma)
+
+    def curves(self, units, prediction):
+        curves, start = [], 0
+        fit, held = self.split()
+        for i in units:
+            trial = self.trials[i]
+            stop = start + trial.n_samples
+            curves.append({
+                "label": self.unit_labels[i], "t_s": trial.t_s, "measured": trial.displacement_m,
+                "model": prediction[start:stop], "heldout": i in held, "signal": "T8 displacement",
+                "plot_scale": 1e3, "plot_unit": "mm",
+            })
+            start = stop
+        return curves
+
+    # --- helpers ---------------------------------------------------------------------
+    def _initial_guess(self) -> np.ndarray:
+        """Scale a nominal simulation onto the measured static compliance and frequency.
+
+        The FE model's T8 response is dominated by one mode, so its static compliance goes
+        as 1/stiffness_scale and its frequency as sqrt(stiffness_scale / mass_scale): one
+        simulation at nominal parameters fixes a starting point close enough for the
+        trust-region fit to converge without wrapping in phase.
+        """
+        x = np.array([1.0, 1.0, 0.25])
+        units = list(range(len(self.trials)))
+        nominal = self.predict(units, x[None, :], None, np.zeros(1))[0]
+        measured = self.data(units)
+        # Static compliance: least-squares gain between nominal and measured responses.
+        gain = float(nominal @ measured / max(nominal @ nominal, 1e-300))
+        stiffness = np.clip(1.0 / max(gain, 1e-3), *STIFFNESS_RANGE)
+        f_nom, f_meas = _dominant_frequency(nominal, self.dt_s), _dominant_frequency(measured, self.dt_s)
+        mass = stiffness * (f_nom / f_meas) ** 2 if f_nom > 0 and f_meas > 0 else stiffness
+        return np.array([stiffness, np.clip(mass, *MASS_RANGE), x[2]])
+
+
+def _dominant_frequency(signal: np.ndarray, dt_s: float) -> float:
+    """Peak of the spectrum of the detrended signal's derivative (emphasises the ringing)."""
+    velocity = np.diff(signal)
+    spectrum = np.abs(np.fft.rfft(velocity * np.hanning(velocity.size)))
+    freqs = np.fft.rfftfreq(velocity.size, dt_s)
+    band = (freqs > 0.5) & (freqs < 20.0)
+    if not band.any():
+        return 0.0
+    return float(freqs[band][np.argmax(spectrum[band])])

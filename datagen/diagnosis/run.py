@@ -1,0 +1,45 @@
+"""``diagnose(model, measurements_path, out_dir, add=None, progress=True) -> dict``.
+
+Loads and validates the measurements (nothing else: a truth file beside them is never
+opened), builds the model's diagnosis adapter, runs the loop of
+:mod:`datagen.diagnosis.loop` and writes DIR/report.json, report.md, PNGs and a .rrd.
+Returns the report as written to report.json.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from datagen.effects import make_effect
+from datagen.errors import InputError
+
+
+def build_adapter(model: str, measurements_path: str | Path):
+    """(adapter, loader warnings) for a measurement file of ``model``."""
+    if model == "human":
+        from datagen.diagnosis.human_model import HumanDiagnosisModel
+        from datagen.measurements.human_series import load_human_series
+
+        series = load_human_series(measurements_path)
+        return HumanDiagnosisModel(series), list(series.warnings)
+    if model == "elephant":
+        from datagen.diagnosis.elephant_model import ElephantDiagnosisModel
+        from datagen.measurements.elephant_backbone import load_elephant_backbone
+
+        backbone = load_elephant_backbone(measurements_path)
+        return ElephantDiagnosisModel(backbone), list(backbone.warnings)
+    raise InputError(f"model {model!r}: expected human or elephant")
+
+
+def diagnose(model: str, measurements_path: str | Path, out_dir: str | Path,
+             add: str | None = None, progress: bool = True, recording: bool = True) -> dict:
+    from datagen.diagnosis.loop import run_loop
+    from datagen.diagnosis.report import write_report
+
+    if add is not None:
+        make_effect(add, 0.0, model=model)  # an unknown name is an InputError before any work
+    adapter, warnings = build_adapter(model, measurements_path)
+    result = run_loop(adapter, add=add, progress=progress)
+    result["warnings"] = warnings
+    result["measurements"] = Path(measurements_path).name
+    return write_report(result, out_dir, recording=recording)

@@ -1,0 +1,56 @@
+"""``synthesize(model, hidden, noise, seed, out) -> Path``: write synthetic measurements.
+
+The measurement file (CSV or Parquet by its extension) holds only what an instrument would
+give; the truth goes beside it as ``<stem>.truth.json`` (``m.csv`` -> ``m.truth.json``),
+never into the measurement file, so a diagnosis can be checked against it blind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pandas as pd
+
+from datagen.effects import Effect, parse_effect_spec
+from datagen.errors import InputError
+from datagen.measurements.noise import NoiseModel, parse_noise
+
+
+def truth_path(out: str | Path) -> Path:
+    out = Path(out)
+    return out.with_name(out.stem + ".truth.json")
+
+
+def synthesize(model: str, hidden: str | Effect | None, noise: str | NoiseModel | None,
+               seed: int, out: str | Path, **options) -> Path:
+    out = Path(out)
+    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise InputError(f"--out {out.name}: expected a .csv or .parquet file name")
+    if model not in ("human", "elephant"):
+        raise InputError(f"model {model!r}: expected human or elephant")
+    effect = parse_effect_spec(hidden, model=model) if isinstance(hidden, str) else hidden
+    noise_model = noise if isinstance(noise, NoiseModel) else parse_noise(noise)
+    if model == "human":
+        from datagen.measurements.synth_human import synthesize_human
+
+        frame, truth = synthesize_human(effect, noise_model, seed, **options)
+    else:
+        from datagen.measurements.synth_elephant import synthesize_elephant
+
+        frame, truth = synthesize_elephant(effect, noise_model, seed, **options)
+    _write_frame(frame, out)
+    truth_file = truth_path(out)
+    truth_file.write_text(json.dumps(truth, indent=2))
+    return out
+
+
+def _write_frame(frame: pd.DataFrame, out: Path) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    if out.suffix.lower() == ".csv":
+        frame.to_csv(tmp, index=False)
+    else:
+        frame.to_parquet(tmp, index=False)
+    os.replace(tmp, out)
