@@ -16,6 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 
+# Below this fraction the orthogonalised column is round-off, not a direction.
+MIN_ORTHOGONAL_FRACTION = 1e-6
+
+
 @dataclass(frozen=True)
 class ScreenScore:
     effect: str
@@ -37,8 +41,9 @@ def score_test(
     column = sensitivity - q @ (q.T @ sensitivity)
     norm_full = float(np.linalg.norm(sensitivity))
     norm = float(np.linalg.norm(column))
-    if norm == 0.0 or norm_full == 0.0 or not np.isfinite(norm):
-        return ScreenScore(effect, 0.0, 0.0, 0.0, 0.0)
+    if norm_full == 0.0 or not np.isfinite(norm) or norm < MIN_ORTHOGONAL_FRACTION * norm_full:
+        # The baseline parameters can absorb the whole column: theta is not identifiable.
+        return ScreenScore(effect, 0.0, 0.0, 0.0, norm / norm_full if norm_full else 0.0)
     coefficient = float(column @ residual) / norm**2
     r_squared = float((column @ residual) ** 2 / (norm**2 * float(residual @ residual)))
     lo, hi = allowed
