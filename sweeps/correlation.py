@@ -10,7 +10,7 @@ Spearman rank correlation of the parameters is (6/π)·asin(rho/2), whatever the
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
+from scipy.special import ndtr, ndtri
 
 
 def correlation_matrix(names: list[str], pairs: list[tuple[str, str, float]]) -> np.ndarray:
@@ -34,5 +34,5 @@ def couple(u: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     if u.size == 0 or np.allclose(matrix, np.eye(len(matrix))):
         return u
     lower = np.linalg.cholesky(matrix)
-    z = stats.norm.ppf(u) @ lower.T
-    return stats.norm.cdf(z)
+    z = ndtri(u) @ lower.T
+    return ndtr(z)

@@ -17,12 +17,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy.special import ndtr, ndtri
 
 from sweeps.keys import Table
 
 TAIL_SIGMAS = 6.0
-_U_LO, _U_HI = float(stats.norm.cdf(-TAIL_SIGMAS)), float(stats.norm.cdf(TAIL_SIGMAS))
+_U_LO, _U_HI = float(ndtr(-TAIL_SIGMAS)), float(ndtr(TAIL_SIGMAS))
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class Normal:
     kind = "normal"
 
     def ppf(self, u: np.ndarray) -> np.ndarray:
-        return self.mean + self.std * stats.norm.ppf(np.clip(u, _U_LO, _U_HI))
+        return self.mean + self.std * ndtri(np.clip(u, _U_LO, _U_HI))
 
     def support(self) -> tuple[float, float]:
         return self.mean - TAIL_SIGMAS * self.std, self.mean + TAIL_SIGMAS * self.std
@@ -72,8 +72,10 @@ class TruncNormal:
     kind = "truncnormal"
 
     def ppf(self, u: np.ndarray) -> np.ndarray:
-        a, b = (self.lo - self.mean) / self.std, (self.hi - self.mean) / self.std
-        return stats.truncnorm.ppf(np.asarray(u), a, b, loc=self.mean, scale=self.std)
+        # Inverse CDF of the normal restricted to [lo, hi]: map u into [Φ(a), Φ(b)].
+        a, b = ndtr((self.lo - self.mean) / self.std), ndtr((self.hi - self.mean) / self.std)
+        z = ndtri(a + np.asarray(u) * (b - a))
+        return np.clip(self.mean + self.std * z, self.lo, self.hi)
 
     def support(self) -> tuple[float, float]:
         return self.lo, self.hi
@@ -86,7 +88,7 @@ class LogNormal:
     kind = "lognormal"
 
     def ppf(self, u: np.ndarray) -> np.ndarray:
-        return self.median * np.exp(self.sigma * stats.norm.ppf(np.clip(u, _U_LO, _U_HI)))
+        return self.median * np.exp(self.sigma * ndtri(np.clip(u, _U_LO, _U_HI)))
 
     def support(self) -> tuple[float, float]:
         spread = math.exp(TAIL_SIGMAS * self.sigma)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.stats import qmc
 
 SAMPLERS = ("sobol", "lhs", "random", "saltelli")
 
@@ -25,6 +24,8 @@ def n_points(sampler: str, n: int, d: int) -> int:
 def unit_samples(sampler: str, n: int, d: int, seed: int) -> np.ndarray:
     if d == 0:
         return np.empty((n_points(sampler, n, d), 0))
+    from scipy.stats import qmc  # imported here: it pulls in all of scipy.stats
+
     if sampler == "sobol":
         engine = qmc.Sobol(d, scramble=True, rng=np.random.default_rng(seed))
         return engine.random_base2(max(0, math.ceil(math.log2(n))))[:n]
