@@ -104,7 +104,7 @@ def open_database(path: str | Path, expect_model: str | None = None) -> Database
     if model not in ("human", "elephant"):
         raise InputError(f"--db {path}: trunklab.model {model!r} is not human or elephant")
     if expect_model is not None and model != expect_model:
-        raise InputError(f"--db {path}: a {model} database, but this surrogate needs {expect_model}")
+        raise InputError(f"--db {path}: holds the {model} model, not {expect_model}")
 
     def _names(key: str) -> tuple[str, ...]:
         try:

@@ -109,7 +109,9 @@ def build_spec(name: str, db: Database) -> SurrogateSpec:
         raise InputError(f"--model {name!r}: unknown; choose one of {', '.join(surrogate_names())}")
     model, builder = _BUILDERS[name]
     if db.model != model:
-        raise InputError(f"--db {db.path}: a {db.model} database, but {name} needs a {model} one")
+        raise InputError(
+            f"--db {db.path}: holds the {db.model} model, but {name} needs a {model} database"
+        )
     spec = builder(db)
     check_columns(spec, db)
     return spec

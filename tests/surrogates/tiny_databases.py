@@ -161,3 +161,38 @@ def write_elephant_db(out: Path, n_trunks=300, seed=0, **kw) -> Path:
               "mean_force_longitudinal_N", "force_radial_N"]
     series = ["curvature_deg_per_m", "segment_length_m", "tip_x_m", "tip_z_m"]
     return _write(Path(out), "elephant", cols, inputs, [], series, **kw)
+
+
+class HumanFixturePhysics:
+    """The fixture's closed-form physics as a backend for ``evaluate_surrogate``."""
+
+    def __init__(self, n_times=200, duration_s=2.0):
+        self.t = np.linspace(0.0, duration_s, n_times)
+
+    def simulate(self, columns):
+        out = {"t8_displacement_mm": [], "d0_mm": [], "wn_Hz": []}
+        for i in range(len(columns["force_max_N"])):
+            f = columns["force_max_N"][i]
+            k = 4500.0 * columns["stiffness_scale"][i] * (columns["mass_kg"][i] / 70.0) * (
+                1.0 - columns["effect_stiffness_softening"][i] * f / 120.0)
+            m = 12.0 * columns["mass_scale"][i] * (columns["mass_kg"][i] / 70.0) * (
+                columns["height_cm"][i] / 175.0)
+            x = 1e3 * sdof_ramp_hold(k, m, columns["damping_ratio"][i], f, columns["rise_time_s"][i], self.t)
+            out["t8_displacement_mm"].append(x)
+            out["d0_mm"].append(x.max())
+            out["wn_Hz"].append(np.sqrt(k / m) / (2 * np.pi))
+        return {k: np.asarray(v) for k, v in out.items()}
+
+
+class ElephantFixturePhysics:
+    def simulate(self, columns):
+        curvature, length = elephant_shape(
+            np.asarray(columns["delta_force_longitudinal_N"]),
+            np.asarray(columns["mean_force_longitudinal_N"]),
+            np.asarray(columns["force_radial_N"]),
+            np.asarray(columns["youngs_modulus_base_Pa"]),
+            np.asarray(columns["stiffness_gradient"]),
+        )
+        tip_x, tip_z = tip_path(curvature, length)
+        return {"curvature_deg_per_m": curvature, "segment_length_m": length,
+                "tip_x_m": tip_x, "tip_z_m": tip_z}
