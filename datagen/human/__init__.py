@@ -1,1 +1,21 @@
-"""Package."""
+"""The human trunk: a calibrated 3D beam finite-element model loaded at T8 (seed 000)."""
+
+from datagen.human.anthropometry import SUBJECTS, Anthropometry
+from datagen.human.excitation import half_sine_force, step_force
+from datagen.human.identification import ResponseFeatures, identify_response
+from datagen.human.model import HumanResponse, HumanTrunk
+from datagen.human.parameters import TrunkParameters
+
+
+def calibrated_parameters(subject: str, mode: str = "per_subject") -> TrunkParameters:
+    """The calibrated :class:`TrunkParameters` of a Table-1 subject (computed once, cached)."""
+    from datagen.human.calibration import calibrated_parameters as _calibrated
+
+    return _calibrated(subject, mode)
+
+
+__all__ = [
+    "SUBJECTS", "Anthropometry", "HumanResponse", "HumanTrunk", "ResponseFeatures",
+    "TrunkParameters", "calibrated_parameters", "half_sine_force", "identify_response",
+    "step_force",
+]
