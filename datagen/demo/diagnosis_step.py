@@ -1,0 +1,95 @@
+"""Demo step: plant a hidden effect in synthetic measurements, diagnose them blind.
+
+Contract: ``diagnosis_step(model)`` returns a step that writes synthetic measurements of
+``model`` with the effect of ``HIDDEN[model]`` (realistic noise, the demo's seed) to
+``DIR/diagnosis/<model>/measurements.csv`` (the truth goes to a separate ``.truth.json``),
+runs the diagnosis on the measurement file alone into the same folder, and reports the
+relative RMS error before and after the found effect, with whether the planted effect was
+named. The diagnosis' own recording is merged into the demo recording, so ``demo.rrd`` shows
+measured against model before and after, and the residuals by segment.
+
+A wrong or missing answer is reported as such (``found_planted_effect: false``); it is not a
+failure of the step, because the step's job is to run the diagnosis and show the result.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from datagen.demo.steps import DemoContext
+
+# Strengths well inside each effect's documented range, strong enough to be material.
+HIDDEN = {"human": "stiffness_softening=0.4", "elephant": "stiffness_gradient=0.5"}
+
+
+def _error_png(path: Path, model: str, before: float, after: float | None, effect: str | None) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3.8, 3.0), dpi=110)
+    labels = ["baseline"] + ([f"+ {effect}"] if after is not None else [])
+    values = [before] + ([after] if after is not None else [])
+    ax.bar(labels, values, color=["#d62728", "#2ca02c"][: len(values)])
+    ax.set_ylabel("relative RMS error")
+    ax.set_title(f"{model}: error before and after")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def _merge_recording(ctx: DemoContext, path: Path) -> bool:
+    """Copy a finished recording's chunks into the demo stream (same entity paths)."""
+    if not path.is_file():
+        return False
+    import rerun as rr
+    from rerun.chunk import RrdReader
+
+    chunks = [c for c in RrdReader(str(path)).stream().to_chunks()
+              if not c.entity_path.startswith("/__properties")]
+    rr.send_chunks(chunks, recording=ctx.stream)
+    return True
+
+
+def diagnosis_step(model: str):
+    def step(ctx: DemoContext) -> dict:
+        from datagen.diagnosis.run import diagnose
+        from datagen.measurements.synthesize import synthesize, truth_path
+
+        folder = ctx.out_dir / "diagnosis" / model
+        measurements = synthesize(model, HIDDEN[model], None, ctx.seed, folder / "measurements.csv")
+        truth = json.loads(truth_path(measurements).read_text())
+        report = diagnose(model, measurements, folder, progress=ctx.progress)
+        with_effect = report.get("with_effect") or {}
+        before = report["baseline"]["error"]
+        after = with_effect.get("error")
+        planted = HIDDEN[model].split("=")[0]
+        figure = _error_png(ctx.out_dir / f"diagnosis_{model}.png", model, before, after,
+                            report.get("missing_effect"))
+        ctx.figures.append((f"{model} diagnosis: relative RMS error, baseline and with the found effect", figure))
+        for name, caption in (("signals.png", "measured against model"),
+                              ("residual_map.png", "where the baseline misses")):
+            if (folder / name).is_file():
+                ctx.figures.append((f"{model} diagnosis: {caption}", folder / name))
+        merged = _merge_recording(ctx, folder / "diagnosis.rrd")
+        return {
+            "hidden": HIDDEN[model],
+            "truth_file": str(truth_path(measurements)),
+            "truth": truth.get("hidden", truth.get("effect")),
+            "missing_effect": report.get("missing_effect"),
+            "found_planted_effect": report.get("missing_effect") == planted,
+            "strength": with_effect.get("strength"),
+            "ci95": with_effect.get("ci95"),
+            "error_before": before,
+            "error_after": after,
+            "heldout_error_before": report["baseline"].get("heldout_error"),
+            "heldout_error_after": with_effect.get("heldout_error"),
+            "ranking": [(r["effect"], r.get("score")) for r in report.get("ranking", [])],
+            "report": str(folder / "report.md"),
+            "recording_merged": merged,
+        }
+
+    return step
