@@ -1,0 +1,65 @@
+"""Pieces of the demo steps, checked against independent references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from datagen.demo.sweep_step import _quick_copy
+
+
+def test_human_node_motion_settles_to_the_static_t8_deflection():
+    """Modal superposition of a slow, well-damped step tends to F times the static flexibility.
+
+    The reference flexibility comes from a sparse LU solve of the full stiffness (no modes),
+    so the check is independent of the eigen-solution and of the Newmark recursion. With a
+    truncated modal basis the static limit can only fall short of it (the missing modes' φ²/ω²
+    terms are positive), and 24 modes of a beam model should hold all but a few percent.
+    """
+    pytest.importorskip("datagen.human.structure")
+    from datagen.demo.trunk_step import human_node_motion
+    from datagen.human.anthropometry import subject_anthropometry
+    from datagen.human.excitation import step_force
+    from datagen.human.structure import trunk_modes, trunk_structure
+
+    subject = subject_anthropometry("P1")
+    t_s, force_N = step_force(100.0, duration_s=8.0, rise_time_s=0.5, fs_hz=500.0)
+    motion = human_node_motion(subject, force_N, float(t_s[1] - t_s[0]), damping_ratio=0.6, n_modes=24)
+    node = trunk_structure(subject).topology.t8_node
+    settled = motion[-1, node, 1]
+    exact = 100.0 / trunk_modes(subject, 1.0, 24).static_t8_stiffness_N_per_m
+    assert settled <= exact * (1 + 1e-6)
+    assert settled == pytest.approx(exact, rel=0.05)
+    # the pelvis is clamped: nodes fixed in the model do not move
+    fixed = trunk_structure(subject).topology.fixed_nodes
+    assert np.all(motion[:, fixed, :] == 0.0)
+
+
+def test_quick_copy_cuts_only_n_samples(tmp_path):
+    source = tmp_path / "quickstart.toml"
+    source.write_text('[sweep]\nmodel = "human"\nn_samples = 256\nseed = 3\n\n[parameters.x]\nn_samples_note = 1\n')
+    copy = _quick_copy(source, "human", tmp_path)
+    text = copy.read_text()
+    assert "n_samples = 16" in text and "seed = 3" in text and "n_samples_note = 1" in text
+    (tmp_path / "bad.toml").write_text("[sweep]\nmodel = 'human'\n")
+    with pytest.raises(ValueError, match="n_samples"):
+        _quick_copy(tmp_path / "bad.toml", "human", tmp_path)
+
+
+def test_diagnosis_recording_is_merged_into_the_demo_stream(tmp_path):
+    from datagen.demo.diagnosis_step import _merge_recording
+    from datagen.demo.steps import DemoContext
+    from datagen.viz.diagnosis import log_diagnosis
+    from datagen.viz.readback import read_rrd, scalar_values
+    from datagen.viz.recording import close_recording, open_recording
+
+    t = np.linspace(0.0, 1.0, 8)
+    source = log_diagnosis(tmp_path / "diag.rrd", model="human", t_s=t, measured=t, before=2 * t,
+                           segment_labels=["90 N"], residual_before=[0.5], error_before=0.5)
+    stream, _ = open_recording("trunklab_demo", tmp_path / "demo.rrd")
+    ctx = DemoContext(out_dir=tmp_path, quick=True, seed=0, stream=stream)
+    assert _merge_recording(ctx, source) is True
+    assert _merge_recording(ctx, tmp_path / "absent.rrd") is False
+    close_recording(stream)
+    merged = read_rrd(tmp_path / "demo.rrd")
+    np.testing.assert_allclose(scalar_values(merged["/diagnosis/human/signals/channel_0/before"]), 2 * t)
