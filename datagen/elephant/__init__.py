@@ -1,1 +1,56 @@
-"""Package."""
+"""Elephant trunk rod model (seed 001): geometry, batched dynamics, kinematics, force
+estimation, stereotypical laws and synthetic reaching trials.
+
+Public API (documented in docs/elephant.md)::
+
+    TrunkGeometry, ElephantTrunk                     model
+    simulate_batch, BatchTrajectory                  batched forward dynamics
+    static_equilibrium, natural_frequencies_hz       statics / modes of a RodSystem
+    segment_lengths, segment_curvature,              kinematics (one path for model and data)
+    segment_curvature_components, trunk_volume,
+    tip_position, movement_class
+    interpolate_shapes                               Eqs. 15-16
+    generate_reaching_trials, trials_from_frame      synthetic data in the DESIGN.md schema
+    estimate_forces                                  cvxpy force estimation (imports cvxpy lazily)
+    fit_stereotypical_laws, invert_laws              Eqs. 12-14
+"""
+
+from datagen.elephant.dynamics import BatchTrajectory, simulate_batch
+from datagen.elephant.geometry import TrunkGeometry
+from datagen.elephant.kinematics import (
+    movement_class,
+    segment_curvature,
+    segment_curvature_components,
+    segment_lengths,
+    tip_position,
+    trunk_volume,
+)
+from datagen.elephant.reaching import interpolate_shapes
+from datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
+from datagen.elephant.synthetic import generate_reaching_trials, trials_from_frame
+from datagen.elephant.trunk import ElephantTrunk
+
+_LAZY = {
+    "estimate_forces": "datagen.elephant.estimation",
+    "ForceEstimate": "datagen.elephant.estimation",
+    "fit_stereotypical_laws": "datagen.elephant.laws",
+    "invert_laws": "datagen.elephant.laws",
+    "StereotypicalLaws": "datagen.elephant.laws",
+}
+
+
+def __getattr__(name):
+    # cvxpy costs about a second to import; only pay it when estimation is used.
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(name)
+
+
+__all__ = [
+    "BatchTrajectory", "ElephantTrunk", "TrunkGeometry", "generate_reaching_trials",
+    "interpolate_shapes", "movement_class", "natural_frequencies_hz", "segment_curvature",
+    "segment_curvature_components", "segment_lengths", "simulate_batch", "static_equilibrium",
+    "tip_position", "trials_from_frame", "trunk_volume", *_LAZY,
+]

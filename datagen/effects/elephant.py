@@ -1,0 +1,85 @@
+"""Elephant-trunk effects: one physical mechanism each, entering the rod dynamics.
+
+Contract: each effect is a frozen dataclass subclass of :class:`ElephantEffect` with a
+plain-number ``strength``. The rod model (:class:`datagen.elephant.trunk.ElephantTrunk`)
+reads two hooks: :meth:`modulus_factor` multiplies each rod's Young's modulus, and
+:meth:`retardation_time_s` adds Kelvin-Voigt retardation time to every rod. At strength 0
+the factor is exactly 1 and the added time exactly 0, so the baseline is reproduced bit for
+bit; both hooks are linear in strength, so the response is continuous in it.
+
+* ``stiffness_gradient`` (dimensionless): E(s) = E_base (1 - strength * s / length) along the
+  arc length s of the rod's midpoint, so E at the tip is (1 - strength) E at the base. The
+  paper's model selection (Table S1) found a base-to-tip decreasing modulus fits better.
+* ``tissue_viscosity`` (seconds): extra retardation time tau of Kelvin-Voigt tissue, each
+  rod's damping coefficient grows by tau * E A / L0. A mode of angular frequency omega gains
+  the damping ratio omega * tau / 2.
+* ``anisotropic_stiffness`` (dimensionless): radial muscles and transverse connective tissue
+  (ring and face-diagonal rods) get E (1 - strength) while longitudinal muscles and the axial
+  core keep E. The paper notes its single apparent modulus ignores that the trunk's
+  stiffness differs between longitudinal and radial directions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from datagen.effects.base import Effect
+
+
+@dataclass(frozen=True)
+class ElephantEffect(Effect):
+    """Base of the elephant effects: neutral hooks."""
+
+    model: ClassVar[str] = "elephant"
+
+    def modulus_factor(self, arc_fraction: np.ndarray, rod_family: np.ndarray,
+                       rod_kind: np.ndarray) -> np.ndarray:
+        """Factor (R,) on each rod's Young's modulus; ``arc_fraction`` = s / length."""
+        return np.ones_like(arc_fraction, dtype=float)
+
+    def retardation_time_s(self) -> float:
+        """Kelvin-Voigt retardation time added to every rod, seconds."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class StiffnessGradient(ElephantEffect):
+    """Linear softening of E from base to tip: E_tip = (1 - strength) E_base."""
+
+    name: ClassVar[str] = "stiffness_gradient"
+    units: ClassVar[str] = "1"
+    allowed: ClassVar[tuple[float, float]] = (0.0, 0.95)  # E must stay > 0 at the tip
+    typical: ClassVar[float] = 0.2
+
+    def modulus_factor(self, arc_fraction, rod_family, rod_kind):
+        return 1.0 - self.strength * np.asarray(arc_fraction, dtype=float)
+
+
+@dataclass(frozen=True)
+class TissueViscosity(ElephantEffect):
+    """Kelvin-Voigt viscosity of all rods; strength is a retardation time in seconds."""
+
+    name: ClassVar[str] = "tissue_viscosity"
+    units: ClassVar[str] = "s"
+    allowed: ClassVar[tuple[float, float]] = (0.0, 0.05)
+    typical: ClassVar[float] = 0.002
+
+    def retardation_time_s(self) -> float:
+        return float(self.strength)
+
+
+@dataclass(frozen=True)
+class AnisotropicStiffness(ElephantEffect):
+    """Cross-fibre tissue softer than longitudinal: E_radial = E_transverse = (1 - s) E."""
+
+    name: ClassVar[str] = "anisotropic_stiffness"
+    units: ClassVar[str] = "1"
+    allowed: ClassVar[tuple[float, float]] = (0.0, 0.9)
+    typical: ClassVar[float] = 0.2
+
+    def modulus_factor(self, arc_fraction, rod_family, rod_kind):
+        cross = np.isin(np.asarray(rod_kind), ("radial", "ring", "diagonal"))
+        return np.where(cross, 1.0 - self.strength, 1.0)

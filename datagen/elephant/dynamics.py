@@ -1,0 +1,144 @@
+"""Batched forward dynamics of the trunk: M q'' + K0(q) + F_act(q) = F_ext.
+
+Contract: :func:`simulate_batch` advances B trunks at once with velocity Verlet
+(kick-drift-kick; one force evaluation per step, second order, symplectic without damping).
+Inputs are per-segment forces (B, n_ctrl, 9, 3) = (dF_L, F_mL, F_R), or per-rod active
+tensions (B, n_ctrl, R), held constant over each control interval of 1/control_hz s (the
+paper drives its model at 100 Hz). It returns a :class:`BatchTrajectory` sampled at
+record_hz. Same inputs give the same output; no randomness here.
+
+Time step: the default is the explicit bound of :func:`datagen.elephant.rods.stable_time_step`
+rounded down so that it divides the control and record periods exactly. Velocity-dependent
+forces (Kelvin-Voigt, drag) use the half-step velocity, the usual explicit treatment.
+
+Initial state: the static equilibrium under the first control interval's forces (computed
+once per distinct first control), at rest, unless positions/velocities are given.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from datagen.elephant.geometry import NODES_PER_SECTION
+from datagen.elephant.rods import accelerations, stable_time_step
+from datagen.elephant.statics import static_equilibrium
+from datagen.elephant.trunk import ElephantTrunk
+from datagen.errors import InputError
+
+CONTROL_HZ = 100.0
+
+
+@dataclass(frozen=True)
+class BatchTrajectory:
+    """Recorded motion of a batch of trunks."""
+
+    t_s: np.ndarray  # (n_t,)
+    positions_m: np.ndarray  # (B, n_t, N, 3)
+    velocities_m_s: np.ndarray  # (B, n_t, N, 3)
+    active_tension_N: np.ndarray  # (B, n_t, R) applied at each recorded instant
+    dt_s: float
+
+    @property
+    def centres_m(self) -> np.ndarray:
+        """Backbone centres O of the sections, (B, n_t, n_sections, 3)."""
+        return self.positions_m[:, :, ::NODES_PER_SECTION, :]
+
+
+def default_time_step(trunk: ElephantTrunk, record_hz: float = 100.0,
+                      control_hz: float = CONTROL_HZ) -> float:
+    """The stable step, rounded down to divide the control and record periods."""
+    bound = stable_time_step(trunk.rod_system, trunk.rest_positions_m)
+    period = 1.0 / math.lcm(int(round(record_hz)), int(round(control_hz)))
+    return period / math.ceil(period / bound)
+
+
+def _equilibria(trunk: ElephantTrunk, first_tensions: np.ndarray) -> np.ndarray:
+    out = np.empty((first_tensions.shape[0], trunk.n_nodes, 3))
+    cache: dict[bytes, np.ndarray] = {}
+    for b, tens in enumerate(first_tensions):
+        key = tens.tobytes()
+        if key not in cache:
+            cache[key] = static_equilibrium(trunk.rod_system, tens,
+                                            rest_positions_m=trunk.rest_positions_m)
+        out[b] = cache[key]
+    return out
+
+
+def simulate_batch(
+    trunk: ElephantTrunk,
+    segment_forces: np.ndarray | None,
+    duration_s: float,
+    dt_s: float | None = None,
+    record_hz: float = 100.0,
+    control_hz: float = CONTROL_HZ,
+    rod_tensions_N: np.ndarray | None = None,
+    initial_positions_m: np.ndarray | None = None,
+    initial_velocities_m_s: np.ndarray | None = None,
+    progress: bool = False,
+) -> BatchTrajectory:
+    """Simulate B trunks for ``duration_s`` seconds; see the module docstring."""
+    if rod_tensions_N is None:
+        if segment_forces is None:
+            raise InputError("give segment_forces (B, n_ctrl, 9, 3) or rod_tensions_N")
+        f = np.asarray(segment_forces, dtype=float)
+        if f.ndim != 4:
+            raise InputError(f"segment_forces must be (B, n_ctrl, 9, 3), got shape {f.shape}")
+        controls = trunk.rod_tensions(f)  # (B, n_ctrl, R), clipped tension-only
+    else:
+        controls = np.asarray(rod_tensions_N, dtype=float)
+        if controls.ndim != 3 or controls.shape[2] != trunk.topology.n_rods:
+            raise InputError(f"rod_tensions_N must be (B, n_ctrl, {trunk.topology.n_rods})")
+        if not np.all(np.isfinite(controls)):
+            raise InputError("rod_tensions_N contain NaN or inf")
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise InputError(f"duration_s must be > 0, got {duration_s!r}")
+    batch, n_ctrl, _ = controls.shape
+    system = trunk.rod_system
+    dt = default_time_step(trunk, record_hz, control_hz) if dt_s is None else float(dt_s)
+    if not dt > 0:
+        raise InputError(f"dt_s must be > 0, got {dt_s!r}")
+    n_steps = int(round(duration_s / dt))
+    steps_per_record = max(1, int(round(1.0 / (record_hz * dt))))
+    steps_per_control = max(1, int(round(1.0 / (control_hz * dt))))
+
+    x0 = _equilibria(trunk, controls[:, 0]) if initial_positions_m is None else \
+        np.broadcast_to(np.asarray(initial_positions_m, float), (batch, trunk.n_nodes, 3))
+    # Internal layout (node, xyz, batch): rod end gathers are contiguous row takes.
+    x = np.ascontiguousarray(np.transpose(x0, (1, 2, 0)))
+    v = np.zeros_like(x) if initial_velocities_m_s is None else np.ascontiguousarray(
+        np.transpose(np.broadcast_to(initial_velocities_m_s, x0.shape), (1, 2, 0)))
+    ctrl_T = np.ascontiguousarray(np.transpose(controls, (1, 2, 0)))  # (n_ctrl, R, B)
+
+    n_rec = n_steps // steps_per_record + 1
+    rec_x = np.empty((n_rec, trunk.n_nodes, 3, batch))
+    rec_v = np.empty_like(rec_x)
+    rec_tension_idx = np.empty(n_rec, dtype=np.int64)
+    rec_x[0], rec_v[0], rec_tension_idx[0] = x, v, 0
+
+    active = ctrl_T[0]
+    acc = accelerations(system, x, v, active)
+    half = 0.5 * dt
+    for step in tqdm(range(1, n_steps + 1), disable=not progress, desc="rod dynamics",
+                     mininterval=0.5, leave=False):
+        v += half * acc
+        x += dt * v
+        ctrl_idx = min(step // steps_per_control, n_ctrl - 1)
+        active = ctrl_T[ctrl_idx]
+        acc = accelerations(system, x, v, active)
+        v += half * acc
+        if step % steps_per_record == 0:
+            r = step // steps_per_record
+            rec_x[r], rec_v[r] = x, v
+            rec_tension_idx[r] = min(step // steps_per_control, n_ctrl - 1)
+    t = np.arange(n_rec) * steps_per_record * dt
+    return BatchTrajectory(
+        t_s=t,
+        positions_m=np.transpose(rec_x, (3, 0, 1, 2)),
+        velocities_m_s=np.transpose(rec_v, (3, 0, 1, 2)),
+        active_tension_N=np.transpose(ctrl_T[rec_tension_idx], (2, 0, 1)),
+        dt_s=dt,
+    )

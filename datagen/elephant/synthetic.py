@@ -1,0 +1,177 @@
+"""Seeded synthetic reaching trials, driven by smooth force programmes through the rod model.
+
+Contract: :func:`generate_reaching_trials` returns (DataFrame in the DESIGN.md elephant
+schema ``trial, movement_class, t_s, section, x_m, y_m, z_m`` with section 1..10 base to
+tip, and a :class:`TrialTruth` with the applied per-segment forces and the full 50-node
+motion). The same seed gives the same data. ``movement_class`` is computed from the
+backbone with the paper's thresholds (:func:`datagen.elephant.kinematics.movement_class`),
+not copied from the intended class, so a trial meant as BE that elongates less than
+0.02 m is labelled what it is.
+
+Force programmes. Forces are set as stresses times the rest area of the rods that carry
+them (longitudinal rod area for dF_L and F_mL, radial rod area for F_R), so distal segments
+get proportionally smaller forces. Each trial starts at rest (static equilibrium) under a
+resting tone and moves, by a minimum-jerk blend over the first 80 % of its duration
+T ~ U(1, 3) s, to a target pattern, then holds:
+
+* tone: F_mL ~ U(110, 150) kPa, F_R ~ U(10, 30) kPa, dF_L = 0;
+* bending: dF_L = sigma_bend * w(s), w a Gaussian bump along the trunk (random centre and
+  width: varied reaching targets), sigma_bend ~ U(100, 300) kPa for B and U(120, 200) kPa for
+  BE, dorsal side only (dF_L >= 0) so the curvature norm K and dF_L share a sign;
+* elongation (BE only): F_R ~ U(150, 300) kPa while the longitudinal muscles relax to
+  F_mL = dF_L / 2 + U(2, 10) kPa: the hydrostat antagonism described by Dagenais et al.
+  (seed 001). In B trials F_R stays at its tone and F_mL = max(tone, dF_L / 2 + 2 kPa), so
+  the ventral rod never pushes.
+
+This synergy is an assumption of the generator. What is tested downstream is whether the
+estimated forces recover it, and whether the physics makes radial contraction lengthen a
+segment and differential longitudinal force curve it.
+
+Noise: optional i.i.d. Gaussian noise of ``noise_m`` (m, per coordinate) on the recorded
+centres; with ``dorsal_markers=True`` the centres are instead reconstructed by fitting
+ellipses to noisy dorsal markers (:mod:`datagen.elephant.markers`), as in the paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
+from datagen.elephant.kinematics import movement_class
+from datagen.elephant.reaching import minimum_jerk
+from datagen.elephant.trunk import ElephantTrunk
+from datagen.errors import InputError
+
+SCHEMA_COLUMNS = ("trial", "movement_class", "t_s", "section", "x_m", "y_m", "z_m")
+KPA = 1.0e3
+TONE_LONGITUDINAL_KPA = (110.0, 150.0)
+TONE_RADIAL_KPA = (10.0, 30.0)
+BEND_KPA = {"B": (100.0, 300.0), "BE": (120.0, 200.0)}
+RADIAL_KPA = (150.0, 300.0)
+RELAXED_LONGITUDINAL_KPA = (2.0, 10.0)
+
+
+@dataclass(frozen=True)
+class TrialTruth:
+    """The hidden truth of each trial (lists indexed by trial number)."""
+
+    t_s: list  # (n_t,) per trial
+    segment_forces_N: list  # (n_t, 9, 3) applied (dF_L, F_mL, F_R) at each sample
+    positions_m: list  # (n_t, 50, 3) all nodes, noise-free
+    intended_class: list  # "B" or "BE"
+    duration_s: list
+
+
+def muscle_areas_m2(trunk: ElephantTrunk) -> tuple[np.ndarray, np.ndarray]:
+    """Rest area of one longitudinal rod and of one radial rod per segment, (9,) each."""
+    t = trunk.topology
+    longitudinal = t.rod_area_m2[t.rod_kind == "dorsal"]
+    radial = np.array([t.rod_area_m2[(t.rod_kind == "radial") & (t.rod_segment == s)][0]
+                       for s in range(trunk.n_segments)])
+    return longitudinal, radial
+
+
+def _programme(rng, areas, intended: str, duration_s: float):
+    """Control samples (n_ctrl, 9, 3) at CONTROL_HZ for one trial."""
+    a_long, a_rad = areas
+    nseg = a_long.size
+    tone_ml = rng.uniform(*TONE_LONGITUDINAL_KPA) * KPA * a_long
+    tone_r = rng.uniform(*TONE_RADIAL_KPA) * KPA * a_rad
+    arc = (np.arange(nseg) + 0.5) / nseg
+    centre, width = rng.uniform(0.3, 0.9), rng.uniform(0.15, 0.4)
+    bend = rng.uniform(*BEND_KPA[intended]) * KPA * a_long * np.exp(-0.5 * ((arc - centre) / width) ** 2)
+    if intended == "BE":
+        radial = rng.uniform(*RADIAL_KPA) * KPA * a_rad
+        longitudinal = 0.5 * bend + rng.uniform(*RELAXED_LONGITUDINAL_KPA) * KPA * a_long
+    else:
+        radial = tone_r
+        longitudinal = np.maximum(tone_ml, 0.5 * bend + RELAXED_LONGITUDINAL_KPA[0] * KPA * a_long)
+    n_ctrl = int(round(duration_s * CONTROL_HZ))
+    blend = minimum_jerk(np.arange(n_ctrl) / (0.8 * duration_s * CONTROL_HZ))[:, None]
+    d_fl = blend * bend
+    f_r = tone_r + blend * (radial - tone_r)
+    f_ml = np.maximum(tone_ml + blend * (longitudinal - tone_ml), 0.5 * d_fl)
+    return np.stack([d_fl, f_ml, f_r], axis=-1)
+
+
+def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, effects=(),
+                             trunk: ElephantTrunk | None = None, dorsal_markers: bool = False,
+                             duration_range_s=(1.0, 3.0), progress: bool = False):
+    """(DataFrame in the elephant schema, TrialTruth); see the module docstring."""
+    if int(n_trials) != n_trials or n_trials < 1:
+        raise InputError(f"n_trials must be a positive integer, got {n_trials!r}")
+    if not (np.isfinite(noise_m) and noise_m >= 0):
+        raise InputError(f"noise_m must be >= 0, got {noise_m!r}")
+    trunk = trunk or ElephantTrunk(effects=effects)
+    rng = np.random.default_rng(seed)
+    areas = muscle_areas_m2(trunk)
+    intended = ["B" if k % 3 == 0 else "BE" for k in range(n_trials)]  # 1:2, as in the paper
+    durations = [float(np.round(rng.uniform(*duration_range_s), 2)) for _ in range(n_trials)]
+    programmes = [_programme(rng, areas, c, d) for c, d in zip(intended, durations)]
+    n_max = max(p.shape[0] for p in programmes)
+    padded = np.stack([np.concatenate([p, np.repeat(p[-1:], n_max - p.shape[0], 0)]) for p in programmes])
+    traj = simulate_batch(trunk, padded, n_max / CONTROL_HZ, progress=progress)
+
+    frames, truth = [], TrialTruth([], [], [], intended, durations)
+    for k, (p, dur) in enumerate(zip(programmes, durations)):
+        n_t = int(round(dur * CONTROL_HZ)) + 1
+        pos = traj.positions_m[k, :n_t]
+        centres = pos[:, ::5, :].copy()
+        if dorsal_markers:
+            from datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
+
+            markers = synthesise_dorsal_markers(pos, trunk, noise_m=noise_m, rng=rng)
+            centres = reconstruct_centres(markers)
+        elif noise_m > 0:
+            centres = centres + rng.normal(0.0, noise_m, centres.shape)
+        ctrl_idx = np.minimum(np.arange(n_t), p.shape[0] - 1)
+        truth.t_s.append(traj.t_s[:n_t])
+        truth.segment_forces_N.append(p[ctrl_idx])
+        truth.positions_m.append(pos)
+        label = movement_class(pos[:, ::5, :])
+        n_sec = centres.shape[1]
+        frames.append(pd.DataFrame({
+            "trial": k,
+            "movement_class": label,
+            "t_s": np.repeat(traj.t_s[:n_t], n_sec),
+            "section": np.tile(np.arange(1, n_sec + 1), n_t),
+            "x_m": centres[..., 0].ravel(),
+            "y_m": centres[..., 1].ravel(),
+            "z_m": centres[..., 2].ravel(),
+        }))
+    return pd.concat(frames, ignore_index=True), truth
+
+
+def trials_from_frame(frame: pd.DataFrame, min_sections: int = 10) -> dict:
+    """Validated per-trial arrays: {trial: (t_s (n_t,), centres (n_t, S, 3), movement_class)}.
+
+    Rejects (InputError) missing columns, NaN, fewer than ``min_sections`` sections, and
+    time that does not strictly increase, in file order, within each trial and section.
+    """
+    missing = [c for c in SCHEMA_COLUMNS if c not in frame.columns]
+    if missing:
+        raise InputError(f"elephant measurements lack column(s): {', '.join(missing)}")
+    values = frame[["t_s", "x_m", "y_m", "z_m"]].to_numpy(dtype=float)
+    if not np.all(np.isfinite(values)):
+        raise InputError("elephant measurements: t_s/x_m/y_m/z_m contain NaN or inf")
+    out = {}
+    for trial, g in frame.groupby("trial", sort=True):
+        sections = np.unique(g["section"].to_numpy())
+        if sections.size < min_sections:
+            raise InputError(f"trial {trial}: {sections.size} sections; at least {min_sections} needed")
+        series = []
+        for sec in sections:
+            rows = g[g["section"] == sec]
+            t = rows["t_s"].to_numpy(dtype=float)
+            if t.size < 2 or np.any(np.diff(t) <= 0):
+                raise InputError(f"trial {trial}, section {sec}: t_s must increase strictly")
+            series.append((t, rows[["x_m", "y_m", "z_m"]].to_numpy(dtype=float)))
+        t0 = series[0][0]
+        if any(t.shape != t0.shape or np.any(t != t0) for t, _ in series):
+            raise InputError(f"trial {trial}: every section must be sampled at the same t_s")
+        centres = np.stack([xyz for _, xyz in series], axis=1)
+        out[int(trial)] = (t0, centres, str(g["movement_class"].iloc[0]))
+    return out
