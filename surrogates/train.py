@@ -52,6 +52,10 @@ class TrainConfig:
     val_fraction: float = 0.15
     test_fraction: float = 0.15
     cache_limit_bytes: int = 512 * 2**20
+    # CPU threads for torch. These networks are small: intra-op threads mostly wait for each
+    # other (15x slower measured with 2 threads on a busy 2-core machine), and results are
+    # only bitwise reproducible at a fixed thread count.
+    cpu_threads: int = 1
 
 
 def pick_device() -> str:
@@ -86,7 +90,9 @@ def train_surrogate(
     device = pick_device()
 
     previous_determinism = torch.are_deterministic_algorithms_enabled()
+    previous_threads = torch.get_num_threads()
     torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(cfg.cpu_threads)
     try:
         torch.manual_seed(cfg.seed)
         rng = np.random.default_rng(cfg.seed)
@@ -158,30 +164,31 @@ def train_surrogate(
         seconds = time.perf_counter() - started
         net.load_state_dict(best[2])
         net.eval()
+
+        surrogate = Surrogate(
+            spec=spec,
+            net=net,
+            input_norm=input_norm,
+            output_norm=output_norm,
+            config={
+                "surrogate": model_name,
+                "train": asdict(cfg),
+                "database": {
+                    "path": str(db.path),
+                    "model": db.model,
+                    "schema_version": db.schema_version,
+                    "content_sha256": db.content_sha256,
+                    "group_column": db.group_column,
+                },
+                "device": device,
+                "torch_version": torch.__version__,
+            },
+        )
+        _, _, raw_test = load_split(db, spec, "test", fractions)
+        test_errors = heldout_errors(spec.outputs, surrogate.predict(raw_test), raw_test)
     finally:
         torch.use_deterministic_algorithms(previous_determinism)
-
-    surrogate = Surrogate(
-        spec=spec,
-        net=net,
-        input_norm=input_norm,
-        output_norm=output_norm,
-        config={
-            "surrogate": model_name,
-            "train": asdict(cfg),
-            "database": {
-                "path": str(db.path),
-                "model": db.model,
-                "schema_version": db.schema_version,
-                "content_sha256": db.content_sha256,
-                "group_column": db.group_column,
-            },
-            "device": device,
-            "torch_version": torch.__version__,
-        },
-    )
-    x_test, _, raw_test = load_split(db, spec, "test", fractions)
-    test_errors = heldout_errors(spec.outputs, surrogate.predict(raw_test), raw_test)
+        torch.set_num_threads(previous_threads)
     metrics = {
         "surrogate": model_name,
         "rows": counts,
