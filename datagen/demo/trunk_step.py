@@ -2,11 +2,10 @@
 
 Contract: ``trunk_views_step(ctx)`` logs
 
-- the human FE trunk of subject P1 (Table 1 of seed 000) answering a 90 N step at T8: the
-  model's lowest modes, each integrated by the Newmark recursion of
-  :mod:`datagen.human.newmark` with its Rayleigh damping ratio, superposed into the motion of
-  every node (modal projection, as in the paper), with nodes and elements coloured by group;
-  the T8 displacement and the force go beside it as signals;
+- the human FE trunk of subject P1 (Table 1 of seed 000) answering a 90 N step at T8, from
+  ``HumanTrunk.simulate`` (modal projection and Newmark) with every node's motion, nodes and
+  elements coloured by group, with the calibrated parameters when the human validation step
+  has run; the T8 displacement and the force go beside it as signals;
 - the elephant trunk (the default 50-node rod model) curling ventrally as the longitudinal
   muscles' tension difference ramps up from base to tip, integrated by the batched rod
   dynamics, rods coloured by active tension; the tip position goes beside it.
@@ -31,48 +30,41 @@ ELEPHANT_DURATION_S = 2.0
 ELEPHANT_BEND_FORCE_N = 1500.0  # tip dF_L at the end of the ramp (ventral minus dorsal)
 
 
-def human_node_motion(anthropometry, force_N: np.ndarray, dt_s: float, damping_ratio: float,
-                      n_modes: int = HUMAN_N_MODES) -> np.ndarray:
-    """Node translations (n_t, n_nodes, 3) in metres under ``force_N`` at T8 (anterior)."""
-    from datagen.human.beam import DOF_PER_NODE
-    from datagen.human.newmark import modal_newmark_filter
-    from datagen.human.structure import (dominant_mode, modal_damping_ratios, rayleigh_damping,
-                                         trunk_modes, trunk_structure)
+def human_step_response(parameters=None, force_max_N: float = HUMAN_FORCE_N, duration_s: float = 2.0,
+                        rise_time_s: float | None = None, fs_hz: float | None = None):
+    """The FE trunk of ``HUMAN_SUBJECT`` answering a step at T8, with every node's motion."""
+    from datagen.human import HumanTrunk, TrunkParameters, step_force
+    from datagen.human.anthropometry import subject_anthropometry
 
-    structure = trunk_structure(anthropometry)
-    modes = trunk_modes(anthropometry, 1.0, n_modes)
-    omega = modes.omega_rad_s
-    alpha, beta = rayleigh_damping(damping_ratio, omega[dominant_mode(modes, structure.t8_dof)])
-    zeta = modal_damping_ratios(alpha, beta, omega)
-    # Unit-mass modal equations: q_j'' + 2 ζ_j ω_j q_j' + ω_j² q_j = φ_j(T8) F(t).
-    q = modal_newmark_filter(omega, zeta, force_N, dt_s, participation=modes.shapes[structure.t8_dof])
-    free_motion = modes.shapes @ q  # (n_free, n_t)
-    n_nodes = structure.topology.n_nodes
-    full = np.zeros((n_nodes * DOF_PER_NODE, free_motion.shape[1]))
-    full[structure.free_dofs] = free_motion
-    return full.reshape(n_nodes, DOF_PER_NODE, -1)[:, :3, :].transpose(2, 0, 1)
+    options = {k: v for k, v in (("rise_time_s", rise_time_s), ("fs_hz", fs_hz)) if v is not None}
+    t_s, force_N = step_force(force_max_N, duration_s=duration_s, **options)
+    trunk = HumanTrunk(subject_anthropometry(HUMAN_SUBJECT), parameters or TrunkParameters(),
+                       n_modes=HUMAN_N_MODES)
+    return trunk, trunk.simulate(force_N, dt_s=float(t_s[1] - t_s[0]), keep_nodes=True)
 
 
 def _log_human(ctx: DemoContext) -> dict:
-    from datagen.human.anthropometry import subject_anthropometry
-    from datagen.human.excitation import step_force
-    from datagen.human.parameters import TrunkParameters
-    from datagen.human.structure import trunk_structure
     from datagen.viz.human import log_human_trunk, log_t8_signals
 
-    anthropometry = subject_anthropometry(HUMAN_SUBJECT)
-    t_s, force_N = step_force(HUMAN_FORCE_N)
-    dt_s = float(t_s[1] - t_s[0])
-    motion = human_node_motion(anthropometry, force_N, dt_s, TrunkParameters().damping_ratio)
-    topology = trunk_structure(anthropometry).topology
+    # Calibrated parameters when the validation step has calibrated the subject (cached in
+    # this process); otherwise the nominal model, said so in the summary.
+    parameters, source = None, "nominal"
+    if ctx.artifacts.get("calibration") is not None:
+        from datagen.human import calibrated_parameters
+
+        parameters, source = calibrated_parameters(HUMAN_SUBJECT), "calibrated to Table 2"
+    trunk, response = human_step_response(parameters)
+    motion = response.node_displacement_m  # (n_t, n_nodes, 3)
+    dt_s = float(response.t_s[1] - response.t_s[0])
     keep = slice(None, None, max(1, int(round(1.0 / (RECORD_HZ * dt_s)))))
-    t8_m = motion[:, topology.t8_node, 1]  # y is anterior
+    t8_m = response.t8_displacement_m
     scale = HUMAN_SHOWN_EXCURSION_M / max(float(np.max(np.abs(t8_m))), 1e-12)
-    log_human_trunk(ctx.stream, topology.node_positions_m, topology.elements, topology.element_group,
-                    times_s=t_s[keep], node_displacements_m=motion[keep], displacement_scale=scale)
-    log_t8_signals(ctx.stream, t_s, 1000.0 * t8_m, force_N)
-    return {"subject": HUMAN_SUBJECT, "force_N": HUMAN_FORCE_N, "n_nodes": int(topology.n_nodes),
-            "n_elements": int(len(topology.elements)), "t8_final_displacement_mm": float(1000.0 * t8_m[-1]),
+    log_human_trunk(ctx.stream, trunk.node_positions_m, trunk.elements, trunk.element_group,
+                    times_s=response.t_s[keep], node_displacements_m=motion[keep], displacement_scale=scale)
+    log_t8_signals(ctx.stream, response.t_s, 1000.0 * t8_m, response.force_N)
+    return {"subject": HUMAN_SUBJECT, "parameters": source, "force_N": HUMAN_FORCE_N,
+            "n_nodes": int(trunk.n_nodes), "n_elements": int(trunk.n_elements),
+            "t8_final_displacement_mm": float(1000.0 * t8_m[-1]),
             "t8_peak_displacement_mm": float(1000.0 * np.max(t8_m)), "displacement_scale": scale}
 
 

@@ -8,31 +8,28 @@ import pytest
 from datagen.demo.sweep_step import _quick_copy
 
 
-def test_human_node_motion_settles_to_the_static_t8_deflection():
-    """Modal superposition of a slow, well-damped step tends to F times the static flexibility.
+def test_demo_trunk_motion_settles_to_the_static_t8_deflection():
+    """The node motion the demo shows tends, for a slow well-damped step, to F / K_static.
 
-    The reference flexibility comes from a sparse LU solve of the full stiffness (no modes),
-    so the check is independent of the eigen-solution and of the Newmark recursion. With a
-    truncated modal basis the static limit can only fall short of it (the missing modes' φ²/ω²
-    terms are positive), and 24 modes of a beam model should hold all but a few percent.
+    K_static comes from a sparse LU solve of the full stiffness (no modes), so the check is
+    independent of the eigen-solution and the time stepping. A truncated modal basis can only
+    fall short of it (each missing mode's φ²/ω² is positive). The node field and the T8 signal
+    must agree, and the clamped pelvis must not move.
     """
-    pytest.importorskip("datagen.human.structure")
-    from datagen.demo.trunk_step import human_node_motion
-    from datagen.human.anthropometry import subject_anthropometry
-    from datagen.human.excitation import step_force
-    from datagen.human.structure import trunk_modes, trunk_structure
+    from datagen.demo.trunk_step import human_step_response
+    from datagen.human import TrunkParameters
 
-    subject = subject_anthropometry("P1")
-    t_s, force_N = step_force(100.0, duration_s=8.0, rise_time_s=0.5, fs_hz=500.0)
-    motion = human_node_motion(subject, force_N, float(t_s[1] - t_s[0]), damping_ratio=0.6, n_modes=24)
-    node = trunk_structure(subject).topology.t8_node
-    settled = motion[-1, node, 1]
-    exact = 100.0 / trunk_modes(subject, 1.0, 24).static_t8_stiffness_N_per_m
+    trunk, response = human_step_response(TrunkParameters(damping_ratio=0.6), force_max_N=100.0,
+                                          duration_s=8.0, rise_time_s=0.5, fs_hz=500.0)
+    node = trunk.structure.topology.t8_node
+    settled = response.node_displacement_m[-1, node, 1]  # y is anterior
+    exact = 100.0 / trunk.static_t8_stiffness_N_per_m
     assert settled <= exact * (1 + 1e-6)
     assert settled == pytest.approx(exact, rel=0.05)
-    # the pelvis is clamped: nodes fixed in the model do not move
-    fixed = trunk_structure(subject).topology.fixed_nodes
-    assert np.all(motion[:, fixed, :] == 0.0)
+    np.testing.assert_allclose(response.node_displacement_m[:, node, 1], response.t8_displacement_m,
+                               rtol=1e-9, atol=1e-12)
+    fixed = trunk.structure.topology.fixed_nodes
+    assert np.all(response.node_displacement_m[:, fixed, :] == 0.0)
 
 
 def test_quick_copy_cuts_only_n_samples(tmp_path):
