@@ -46,6 +46,11 @@ class Definition:
     outputs: dict = field(default_factory=dict)
 
     @property
+    def labels(self) -> list[str]:
+        """Parameters whose values are strings (a ``choice`` over names)."""
+        return [n for n, d in self.parameters if getattr(d, "is_label", False)]
+
+    @property
     def swept(self) -> list[str]:
         """Parameters that vary, in definition order: the sampler's dimensions."""
         return [n for n, d in self.parameters if not isinstance(d, Fixed)]
@@ -109,8 +114,12 @@ def _parse_parameters(table: Table, specs: dict) -> tuple:
         if name not in specs:
             raise table.error(name, f"unknown parameter; known: {', '.join(sorted(specs))}")
         dist = parse_distribution(sub)
-        lo, hi = dist.support()
         spec = specs[name]
+        if spec.choices is not None or getattr(dist, "is_label", False):
+            _check_label(table, name, dist, spec)
+            parameters.append((name, dist))
+            continue
+        lo, hi = dist.support()
         if not spec.contains(lo, hi):
             reach = f"{lo:g}" if lo == hi else f"[{lo:g}, {hi:g}]"
             raise table.error(name, f"values reach {reach}, outside the physical range "
@@ -118,6 +127,16 @@ def _parse_parameters(table: Table, specs: dict) -> tuple:
         parameters.append((name, dist))
     table.done()
     return tuple(parameters)
+
+
+def _check_label(table: Table, name: str, dist, spec) -> None:
+    if spec.choices is None:
+        raise table.error(name, "expects numbers, got strings")
+    if not getattr(dist, "is_label", False):
+        raise table.error(name, f'expects dist = "choice" over {list(spec.choices)}')
+    unknown = [v for v in dist.values if v not in spec.choices]
+    if unknown:
+        raise table.error(name, f"unknown value {unknown[0]!r}; known: {', '.join(spec.choices)}")
 
 
 def _parse_correlations(top: Table, parameters: tuple) -> tuple:

@@ -97,15 +97,22 @@ class LogNormal:
 
 @dataclass(frozen=True)
 class Choice:
-    values: tuple[float, ...]
+    values: tuple  # numbers, or strings for a label parameter (e.g. a base subject)
     weights: tuple[float, ...]  # normalised to sum 1
     kind = "choice"
 
+    @property
+    def is_label(self) -> bool:
+        return isinstance(self.values[0], str)
+
     def ppf(self, u: np.ndarray) -> np.ndarray:
         edges = np.cumsum(self.weights)[:-1]
-        return np.asarray(self.values)[np.searchsorted(edges, np.asarray(u), side="right")]
+        values = np.asarray(self.values, dtype=object if self.is_label else float)
+        return values[np.searchsorted(edges, np.asarray(u), side="right")]
 
     def support(self) -> tuple[float, float]:
+        if self.is_label:
+            raise TypeError("a label choice has no numeric support")
         return min(self.values), max(self.values)
 
 
@@ -148,7 +155,11 @@ def parse_distribution(table: Table) -> Distribution:
     elif kind == "lognormal":
         dist = LogNormal(_positive(table, "median"), _positive(table, "sigma"))
     else:
-        values = table.take_floats("values")
+        raw = table.take_any("values")
+        if isinstance(raw, list) and raw and all(isinstance(v, str) for v in raw):
+            values = tuple(raw)
+        else:
+            values = table.take_floats("values")
         weights = table.take_floats("weights", default=None, length=len(values))
         weights = weights or (1.0,) * len(values)
         if any(w < 0 for w in weights) or sum(weights) <= 0:

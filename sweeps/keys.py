@@ -44,6 +44,10 @@ class Table:
             raise self.error(key, "required key is missing")
         return default
 
+    def take_any(self, key: str, default: Any = _MISSING) -> Any:
+        """The raw TOML value, for keys that accept more than one type."""
+        return self._take(key, default)
+
     def take_str(self, key: str, default: Any = _MISSING, choices: tuple[str, ...] | None = None):
         value = self._take(key, default)
         if value is None and default is None:

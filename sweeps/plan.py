@@ -50,7 +50,8 @@ def sample_columns(definition: Definition, adapter: Adapter) -> dict[str, np.nda
         if isinstance(dist, Fixed):
             columns[name] = np.full(n, dist.value)
         else:
-            columns[name] = np.asarray(dist.ppf(u[:, swept.index(name)]), dtype=np.float64)
+            values = dist.ppf(u[:, swept.index(name)])
+            columns[name] = values if values.dtype == object else values.astype(np.float64)
     for name, strength in definition.effects:
         columns[f"effect_{name}"] = np.full(n, strength)
     return adapter.resolve_inputs(definition, columns)
@@ -73,6 +74,8 @@ def shard_tasks(definition: Definition, adapter: Adapter) -> list[ShardTask]:
 
 
 def _plain(value):
+    if isinstance(value, str):
+        return value
     array = np.asarray(value)
     return float(array) if array.ndim == 0 else tuple(float(v) for v in array)
 

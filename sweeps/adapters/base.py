@@ -32,6 +32,7 @@ class ParameterSpec:
     lo_open: bool = False
     hi_open: bool = False
     default: float | None = None
+    choices: tuple[str, ...] | None = None  # a label parameter: one of these strings
 
     def contains(self, lo: float, hi: float) -> bool:
         above = lo > self.lo if self.lo_open else lo >= self.lo

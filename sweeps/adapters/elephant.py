@@ -1,0 +1,225 @@
+"""Sweep adapter of the elephant rod model (``datagen.elephant``, seed 001).
+
+Each sample is one commanded force programme (see :mod:`sweeps.adapters.elephant_programme`)
+plus a stiffness and effect configuration; each condition is one stiffness case (the
+``[[task.stiffness_cases]]`` tables, Table S1-style region moduli, or the sample's own base
+modulus and gradient). Rows that share a trunk (same moduli and effects) are simulated in one
+``simulate_batch`` call, which is where the model is fast; a batch that raises is rerun one
+sample at a time so that only the bad sample becomes a ``failed`` row.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from datagen.errors import InputError
+from datagen.io.schema import TableLayout
+from sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
+from sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
+from sweeps.adapters.elephant_programme import (
+    N_SEGMENTS, final_forces, force_programme, modulus_profile, segment_moduli,
+)
+
+FORCE_LISTS = ("delta_force_longitudinal_N", "mean_force_longitudinal_N", "force_radial_N")
+REGION_COLUMNS = ("youngs_modulus_proximal_Pa", "youngs_modulus_middle_Pa", "youngs_modulus_distal_Pa")
+TIP_SERIES = ("tip_x_m", "tip_z_m")
+SCALAR_OUTPUTS = ("tip_final_x_m", "tip_final_z_m", "volume_m3", "volume_change_max_rel")
+SHAPE_OUTPUTS = ("curvature_deg_per_m", "segment_length_m")
+_E_MAX_PA = 1.0e9
+_PARAMETERS = (
+    ParameterSpec("youngs_modulus_base_Pa", "Young's modulus at the base (Pa)", 0, _E_MAX_PA,
+                  lo_open=True, default=1.0e6),
+    ParameterSpec("stiffness_gradient", "E_tip = (1 - g) E_base, linear in arc length", 0, 0.95,
+                  default=0.0),
+    ParameterSpec("bend_force_base_N", "ΔF_L (dorsal - ventral) at segment 1 (N)", -5000, 5000,
+                  default=0.0),
+    ParameterSpec("bend_force_tip_N", "ΔF_L (dorsal - ventral) at segment 9 (N)", -5000, 5000,
+                  default=0.0),
+    ParameterSpec("shortening_force_N", "F_mL, mean longitudinal force (N)", 0, 5000, default=0.0),
+    ParameterSpec("radial_force_N", "F_R, radial force (N)", 0, 5000, default=0.0),
+    ParameterSpec("reach_duration_s", "time to reach the final forces (s)", 0, 30, lo_open=True,
+                  default=1.5),
+)
+
+
+class ElephantAdapter(Adapter):
+    model = "elephant"
+
+    def parameter_specs(self):
+        return {**{p.name: p for p in _PARAMETERS}, **effect_specs("elephant")}
+
+    def parse_base(self, table):
+        table.done()  # one trunk: the seed's 1.85 m, 100 kg geometry
+        return {}
+
+    def parse_task(self, table):
+        duration = table.take_float("duration_s", default=2.0)
+        if not 0 < duration <= 30:
+            raise table.error("duration_s", f"must lie in (0, 30] s, got {duration}")
+        record_hz = table.take_float("record_hz", default=100.0)
+        if not 1 <= record_hz <= 1000 or 100.0 % record_hz and record_hz % 100.0:
+            raise table.error("record_hz", f"must divide or be a multiple of 100 Hz, in [1, 1000]; "
+                              f"got {record_hz}")
+        cases = [self._parse_case(c) for c in table.take_tables("stiffness_cases")]
+        table.done()
+        names = [c["name"] for c in cases]
+        if len(set(names)) != len(names):
+            raise table.error("stiffness_cases", "case names must be unique")
+        if not cases:
+            cases = [{"name": "sampled", "youngs_modulus_Pa": None, "apply_gradient": True}]
+        return {"duration_s": duration, "record_hz": record_hz, "stiffness_cases": cases}
+
+    @staticmethod
+    def _parse_case(table) -> dict:
+        name = table.take_str("name")
+        modulus = table.take_any("youngs_modulus_Pa", None)
+        if modulus is None:
+            regions = None
+        elif isinstance(modulus, list):
+            regions = table.take_floats("youngs_modulus_Pa", length=3)
+        else:
+            regions = (table.take_float("youngs_modulus_Pa"),) * 3
+        if regions is not None and not all(0 < e <= _E_MAX_PA for e in regions):
+            raise table.error("youngs_modulus_Pa", f"every modulus must lie in (0, {_E_MAX_PA:g}] Pa, "
+                              f"got {list(regions)}")
+        apply_gradient = table.take_bool("apply_gradient", default=regions is None)
+        table.done()
+        return {"name": name, "youngs_modulus_Pa": regions, "apply_gradient": apply_gradient}
+
+    def parse_outputs(self, table):
+        scalars = table.take_bool("scalars", default=True)
+        series = table.take_strs("series", default=list(TIP_SERIES))
+        for name in series:
+            if name not in TIP_SERIES:
+                raise table.error("series", f"unknown series {name!r}; known: {', '.join(TIP_SERIES)}")
+        all_nodes = table.take_bool("all_nodes", default=False)
+        table.done()
+        return {"scalars": scalars, "series": tuple(series), "all_nodes": all_nodes}
+
+    def conditions(self, definition):
+        return [{"stiffness_case": c["name"]} for c in definition.task["stiffness_cases"]]
+
+    def resolve_inputs(self, definition, columns):
+        n = len(columns["sample_id"])
+        for spec in _PARAMETERS:
+            columns.setdefault(spec.name, np.full(n, spec.default))
+        columns.update(final_forces(columns["bend_force_base_N"], columns["bend_force_tip_N"],
+                                    columns["shortening_force_N"], columns["radial_force_N"]))
+        return columns
+
+    def n_records(self, definition) -> int:
+        task = definition.task
+        return int(round(task["duration_s"] * task["record_hz"])) + 1
+
+    def layout(self, definition):
+        inputs = {p.name: 0 for p in _PARAMETERS}
+        inputs.update({name: 0 for name in effect_columns(definition)})
+        inputs.update({name: N_SEGMENTS for name in FORCE_LISTS})
+        inputs.update({name: 0 for name in REGION_COLUMNS})
+        inputs["stiffness_gradient_applied"] = 0
+        inputs["youngs_modulus_segment_Pa"] = N_SEGMENTS
+        outputs = definition.outputs
+        series = {}
+        if outputs["scalars"]:
+            series.update({name: N_SEGMENTS for name in SHAPE_OUTPUTS})
+        n_t = self.n_records(definition)
+        series.update({name: n_t for name in outputs["series"]})
+        if outputs["all_nodes"]:
+            series["node_positions_m"] = n_t * 50 * 3
+        return TableLayout(model="elephant", labels=("stiffness_case",), inputs=inputs,
+                           outputs=SCALAR_OUTPUTS if outputs["scalars"] else (), series=series)
+
+    def configuration(self, definition):
+        from datagen.elephant.trunk import ElephantTrunk
+
+        trunk = ElephantTrunk()
+        return {**super().configuration(definition), "n_nodes": trunk.n_nodes,
+                "length_m": trunk.length_m, "total_mass_kg": trunk.total_mass_kg,
+                "control_hz": 100.0}
+
+    # -- running ---------------------------------------------------------------------------
+    def _stiffness(self, case: dict, sample: dict) -> tuple[tuple[float, ...], float]:
+        regions = case["youngs_modulus_Pa"] or (sample["youngs_modulus_base_Pa"],) * 3
+        gradient = sample["stiffness_gradient"] if case["apply_gradient"] else 0.0
+        return tuple(float(e) for e in regions), float(gradient)
+
+    def run_shard(self, definition, samples, conditions):
+        cases = {c["name"]: c for c in definition.task["stiffness_cases"]}
+        groups: dict[tuple, list[dict]] = {}
+        for sample in samples:
+            for condition_id, condition in enumerate(conditions):
+                case = cases[condition["stiffness_case"]]
+                regions, gradient = self._stiffness(case, sample)
+                keys = {**sample, **condition, "condition_id": condition_id,
+                        **dict(zip(REGION_COLUMNS, regions)),
+                        "stiffness_gradient_applied": gradient,
+                        "youngs_modulus_segment_Pa": tuple(segment_moduli(regions, gradient))}
+                effects = tuple((n, sample[n]) for n in effect_columns(definition))
+                groups.setdefault((regions, gradient, effects), []).append(keys)
+        done = {}
+        for (regions, gradient, effects), rows in groups.items():
+            for keys, row in zip(rows, self._run_group(definition, regions, gradient, effects, rows)):
+                done[(keys["sample_id"], keys["condition_id"])] = row
+        return [done[k] for k in sorted(done)]
+
+    def _run_group(self, definition, regions, gradient, effects, rows):
+        try:
+            trunk = self._trunk(regions, gradient, effects)
+            outputs = self._simulate(definition, trunk, rows)
+        except Exception as exc:  # noqa: BLE001 - isolate the failing sample below
+            if len(rows) == 1:
+                return [failed_row(rows[0], exc)]
+            return [r for keys in rows for r in self._run_group(definition, regions, gradient,
+                                                                 effects, [keys])]
+        result = []
+        for keys, out in zip(rows, outputs):
+            result.append(failed_row(keys, out) if isinstance(out, Exception) else ok_row(keys, out))
+        return result
+
+    @staticmethod
+    def _trunk(regions, gradient, effects):
+        from datagen.effects import make_effect
+        from datagen.elephant.trunk import ElephantTrunk
+
+        length = ElephantTrunk().length_m
+        profile = modulus_profile(regions, gradient)
+        return ElephantTrunk(youngs_modulus_Pa=lambda arc: profile(arc, length),
+                             effects=effects_of("elephant", effects, make_effect))
+
+    def _simulate(self, definition, trunk, rows) -> list:
+        from datagen.elephant import kinematics
+        from datagen.elephant.dynamics import simulate_batch
+
+        task, outputs = definition.task, definition.outputs
+        programmes = np.stack([
+            force_programme(*(r[name] for name in FORCE_LISTS), r["reach_duration_s"],
+                            task["duration_s"]) for r in rows])
+        trajectory = simulate_batch(trunk, programmes, task["duration_s"], record_hz=task["record_hz"])
+        results: list = []
+        for b in range(len(rows)):
+            positions = trajectory.positions_m[b]
+            if not np.all(np.isfinite(positions)):
+                results.append(SimulationUnstable("non-finite node positions"))
+                continue
+            if np.max(np.abs(positions)) > 3.0 * trunk.length_m:
+                results.append(SimulationUnstable("node positions left 3 trunk lengths (runaway)"))
+                continue
+            centres = trajectory.centres_m[b]
+            tip = kinematics.tip_position(centres)
+            out: dict = {"tip_x_m": tip[:, 0], "tip_z_m": tip[:, 2]}
+            if outputs["scalars"]:
+                volume = kinematics.trunk_volume(positions)
+                out.update({
+                    "curvature_deg_per_m": kinematics.segment_curvature(centres[-1]),
+                    "segment_length_m": kinematics.segment_lengths(centres[-1]),
+                    "tip_final_x_m": tip[-1, 0], "tip_final_z_m": tip[-1, 2],
+                    "volume_m3": volume[-1],
+                    "volume_change_max_rel": float(np.max(np.abs(volume / volume[0] - 1.0))),
+                })
+            if outputs["all_nodes"]:
+                out["node_positions_m"] = positions.reshape(-1)
+            results.append({k: v for k, v in out.items()
+                            if k in outputs["series"] or k not in TIP_SERIES})
+        return results
