@@ -78,7 +78,9 @@ def train_surrogate(
     loss curves to Rerun). Returns the metrics written to ``out_dir/metrics.json``.
     """
     cfg = config or TrainConfig()
-    cfg = replace(cfg, seed=seed, epochs=epochs or DEFAULT_EPOCHS.get(model_name, cfg.epochs))
+    if epochs is None:
+        epochs = DEFAULT_EPOCHS.get(model_name, cfg.epochs)
+    cfg = replace(cfg, seed=seed, epochs=int(epochs))
     if cfg.epochs < 1:
         from datagen.errors import InputError
 
