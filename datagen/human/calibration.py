@@ -49,7 +49,7 @@ def _features_ritz(anthropometry, params: TrunkParameters, force_max_N, rise_tim
     zeta = modal_damping_ratios(alpha, beta, modes.omega_rad_s)
     t, force = step_force(force_max_N, DURATION_S, rise_time_s)
     q = modal_newmark_filter(modes.omega_rad_s, zeta, force, t[1] - t[0], participation=phi)
-    return identify_response(t, phi @ q, force)
+    return identify_response(t, phi @ q + modes.residual_t8_flexibility(0) * force, force)
 
 
 def simulated_features(anthropometry, params, force_max_N, rise_time_s=DEFAULT_RISE_TIME_S) -> ResponseFeatures:

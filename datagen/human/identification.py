@@ -9,9 +9,10 @@ trial, measured or simulated alike, and returns :class:`ResponseFeatures`:
 - ε from the logarithmic decrement of those extrema, ζ = δ/√(π² + δ²) per half cycle;
 - ω_n = ω_d/√(1−ε²) and M = K/ω_n² (ω_n in rad/s).
 
-Extrema are located to sub-sample accuracy with a parabola through the three samples
-around each; the decay is fitted by least squares over every extremum that stands clear of
-the noise floor, so noisy signals use as many half cycles as they support.
+Extrema are located to sub-sample accuracy with a least-squares parabola through the samples
+around each; lobes are split with hysteresis so noise near the final level makes no false
+extrema; the final level comes from the extrema themselves (Aitken's Δ²), not from a tail
+that may still ring; the decay is fitted over every extremum clear of the noise floor.
 """
 
 from __future__ import annotations
@@ -44,39 +45,72 @@ class ResponseFeatures:
         return asdict(self)
 
 
-def _parabolic_extremum(t: np.ndarray, y: np.ndarray, i: int) -> tuple[float, float]:
-    if i <= 0 or i >= len(y) - 1:
+def _local_extremum(t: np.ndarray, y: np.ndarray, i: int, half_width: int) -> tuple[float, float]:
+    """Vertex of a least-squares parabola through the samples around index ``i``.
+
+    With ``half_width`` 1 this is the classic three-point interpolation; wider windows average
+    measurement noise away.
+    """
+    lo, hi = max(i - half_width, 0), min(i + half_width + 1, len(y))
+    if hi - lo < 3:
         return float(t[i]), float(y[i])
-    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
-    denom = y0 - 2.0 * y1 + y2
-    if denom == 0:
-        return float(t[i]), float(y1)
-    offset = 0.5 * (y0 - y2) / denom
-    dt = t[i + 1] - t[i]
-    return float(t[i] + offset * dt), float(y1 - 0.25 * (y0 - y2) * offset)
+    tau = t[lo:hi] - t[i]
+    c2, c1, c0 = np.polyfit(tau, y[lo:hi], 2)
+    if c2 == 0 or abs(-c1 / (2 * c2)) > tau[-1] - tau[0]:
+        return float(t[i]), float(y[i])
+    vertex = -c1 / (2.0 * c2)
+    return float(t[i] + vertex), float(c0 - c1 * c1 / (4.0 * c2))
 
 
-def _extrema(t: np.ndarray, oscillation: np.ndarray, start: int) -> list[tuple[float, float]]:
-    """Alternating extrema (time, value) of ``oscillation`` from index ``start`` on."""
-    found = [_parabolic_extremum(t, oscillation, start)]
-    sign = np.sign(oscillation[start])
-    i = start
-    while len(found) < _MAX_EXTREMA:
-        # The next extremum of opposite sign: after the next zero crossing, the extreme value
-        # before the crossing after it.
-        rest = np.flatnonzero(np.sign(oscillation[i:]) == -sign)
-        if len(rest) == 0:
-            break
-        j0 = i + rest[0]
-        back = np.flatnonzero(np.sign(oscillation[j0:]) == sign)
-        j1 = j0 + back[0] if len(back) else len(oscillation)
-        segment = oscillation[j0:j1]
-        k = j0 + int(np.argmax(-sign * segment))
-        if k >= len(oscillation) - 1:
-            break
-        found.append(_parabolic_extremum(t, oscillation, k))
-        sign, i = -sign, k
+def _extrema(t, oscillation, start, threshold, half_width) -> list[tuple[float, float]]:
+    """Alternating extrema (time, value) of ``oscillation`` from the first peak at ``start``.
+
+    Lobes are separated by sign changes with hysteresis: the sign only flips once the signal
+    passes ``threshold`` on the other side, so noise around zero makes no false lobes.
+    """
+    x = oscillation[start:]
+    sign = np.where(x > threshold, 1, np.where(x < -threshold, -1, 0))
+    if not sign.any():
+        return [_local_extremum(t, oscillation, start, half_width)]
+    # Carry the last definite sign through the noise band.
+    index = np.where(sign != 0, np.arange(len(sign)), 0)
+    np.maximum.accumulate(index, out=index)
+    held = sign[index]
+    held[: np.flatnonzero(sign)[0]] = sign[np.flatnonzero(sign)[0]]
+    boundaries = np.flatnonzero(np.diff(held) != 0) + 1
+    lobes = np.split(np.arange(len(x)), boundaries)
+    found = []
+    for lobe in lobes[:_MAX_EXTREMA]:
+        if len(lobe) == 0:
+            continue
+        k = lobe[np.argmax(held[lobe[0]] * x[lobe])]
+        if k == len(x) - 1 and lobe is lobes[-1]:
+            break  # the signal ends inside this lobe: its extremum is not seen
+        found.append(_local_extremum(t, oscillation, start + k, half_width))
     return found
+
+
+def _leading(extrema, threshold):
+    """The extrema before the first one lost in the noise."""
+    kept = []
+    for e in extrema:
+        if abs(e[1]) < threshold:
+            break
+        kept.append(e)
+    return kept
+
+
+def _final_level(extrema: list[tuple[float, float]], fallback: float) -> float:
+    """Level the oscillation settles to, from three successive extrema (Aitken's Δ²).
+
+    For a geometric decay p_k − x∞ = (−r)^k A, x∞ = (p0·p2 − p1²)/(p0 + p2 − 2p1) exactly; the
+    tail mean is used when fewer than three extrema stand clear of the noise.
+    """
+    if len(extrema) < 3:
+        return fallback
+    p0, p1, p2 = (e[1] for e in extrema[:3])
+    denom = p0 + p2 - 2.0 * p1
+    return fallback if denom == 0 else (p0 * p2 - p1 * p1) / denom
 
 
 def identify_response(t_s, displacement_m, force_N) -> ResponseFeatures:
@@ -89,19 +123,21 @@ def identify_response(t_s, displacement_m, force_N) -> ResponseFeatures:
         raise InputError("displacement_m: need at least 20 finite samples")
     force_max = float(np.max(f))
     peak = int(np.argmax(x))
-    _, d0 = _parabolic_extremum(t, x, peak)
+    dt = float(np.median(np.diff(t)))
+    tail = x[int((1.0 - _TAIL_FRACTION) * len(x)):]
+    noise = float(np.std(np.diff(tail)) / math.sqrt(2.0))
+    # A window of ±2% of the time to the first peak (at least one sample) smooths noise
+    # without flattening the extremum.
+    half_width = max(1, int(0.02 * t[peak] / dt)) if noise > 0 else 1
+    _, d0 = _local_extremum(t, x, peak, half_width)
     if not (force_max > 0 and d0 > 0):
         raise InputError("force_N/displacement_m: no positive step response to identify")
-    tail = x[int((1.0 - _TAIL_FRACTION) * len(x)):]
     final = float(np.mean(tail))
-    noise = float(np.std(np.diff(tail)) / math.sqrt(2.0))
-    extrema = _extrema(t, x - final, peak)
-    threshold = max(_NOISE_FACTOR * noise, _MIN_FRACTION * abs(extrema[0][1]))
-    kept = [extrema[0]]
-    for e in extrema[1:]:
-        if abs(e[1]) < threshold:
-            break
-        kept.append(e)
+    for _ in range(3):  # the extrema define the final level, which defines the extrema
+        threshold = max(_NOISE_FACTOR * noise, _MIN_FRACTION * abs(d0 - final))
+        kept = _leading(_extrema(t, x - final, peak, threshold, half_width), threshold)
+        final += _final_level(kept, 0.0)
+    kept = _leading(_extrema(t, x - final, peak, threshold, half_width), threshold)
     if len(kept) < 2:
         raise InputError("displacement_m: fewer than two oscillation extrema above the noise; cannot identify")
     times = np.array([e[0] for e in kept])

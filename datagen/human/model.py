@@ -144,21 +144,31 @@ class HumanTrunk:
                         total[i] = total[i] + part
                 return tuple(total)
 
-            q = modal_newmark_t8_nonlinear(modes.omega_rad_s, self.modal_damping_ratios, phi_t8,
-                                           np.atleast_2d(force), dt_s, t8_force)
+            q, net = modal_newmark_t8_nonlinear(modes.omega_rad_s, self.modal_damping_ratios, phi_t8,
+                                                np.atleast_2d(force), dt_s, t8_force, self.residual_flexibility)
             if force.ndim == 1:
-                q = q[0]
+                q, net = q[0], net[0]
         else:
             q = modal_newmark_filter(modes.omega_rad_s, self.modal_damping_ratios, force, dt_s,
                                      participation=phi_t8)
-        t8 = np.einsum("n,...nt->...t", phi_t8, q)
-        nodes = self._node_translations(q) if keep_nodes else None
+            net = force
+        t8 = np.einsum("n,...nt->...t", phi_t8, q) + self.residual_flexibility * net
+        nodes = self._node_translations(q, net) if keep_nodes else None
         t = np.arange(force.shape[-1]) * dt_s
         return HumanResponse(t_s=t, force_N=force, t8_displacement_m=t8, node_displacement_m=nodes)
 
-    def _node_translations(self, modal_displacement: np.ndarray) -> np.ndarray:
-        structure = self.structure
-        full = np.zeros((DOF_PER_NODE * self.n_nodes, self.n_modes))
-        full[structure.free_dofs] = self.modes.shapes
-        translations = full.reshape(self.n_nodes, DOF_PER_NODE, self.n_modes)[:, :3, :]
-        return np.einsum("kdn,...nt->...tkd", translations, modal_displacement)
+    @cached_property
+    def residual_flexibility(self) -> float:
+        """T8 flexibility (m/N) of the truncated modes, applied quasi-statically."""
+        return self.modes.residual_t8_flexibility(self.structure.t8_dof)
+
+    def _node_translations(self, modal_displacement: np.ndarray, net_force: np.ndarray) -> np.ndarray:
+        structure, modes = self.structure, self.modes
+        phi_t8 = modes.shapes[structure.t8_dof]
+        residual_shape = modes.static_t8_shape - modes.shapes @ (phi_t8 / modes.omega_rad_s**2)
+        full = np.zeros((DOF_PER_NODE * self.n_nodes, self.n_modes + 1))
+        full[structure.free_dofs, :-1] = modes.shapes
+        full[structure.free_dofs, -1] = residual_shape
+        translations = full.reshape(self.n_nodes, DOF_PER_NODE, self.n_modes + 1)[:, :3, :]
+        generalised = np.concatenate([modal_displacement, net_force[..., None, :]], axis=-2)
+        return np.einsum("kdn,...nt->...tkd", translations, generalised)

@@ -91,10 +91,21 @@ class Modes:
     omega_rad_s: np.ndarray  # (n_modes,)
     shapes: np.ndarray  # (n_free_dof, n_modes)
     static_t8_stiffness_N_per_m: float  # exact, from the full flexibility at T8
+    static_t8_shape: np.ndarray | None = None  # K⁻¹ e_T8 (m/N), the static deflection shape
 
     def scaled(self, mass_scale: float) -> "Modes":
         return Modes(self.omega_rad_s / np.sqrt(mass_scale), self.shapes / np.sqrt(mass_scale),
-                     self.static_t8_stiffness_N_per_m)
+                     self.static_t8_stiffness_N_per_m, self.static_t8_shape)
+
+    def residual_t8_flexibility(self, t8_row: int) -> float:
+        """Static flexibility at T8 (m/N) that the retained modes miss (mass-scale invariant).
+
+        Added as a quasi-static term (the static correction of truncated modes), it makes a
+        few modes reproduce T8's full static deflection, which otherwise converges slowly
+        because of the local compliance around the loaded vertebra.
+        """
+        phi = self.shapes[t8_row]
+        return max(1.0 / self.static_t8_stiffness_N_per_m - float(np.sum(phi**2 / self.omega_rad_s**2)), 0.0)
 
 
 @lru_cache(maxsize=256)
@@ -114,8 +125,8 @@ def trunk_modes(anthropometry: Anthropometry, stiffness_scale: float, n_modes: i
     sign = np.where(shapes[structure.t8_dof] < 0, -1.0, 1.0)
     unit = np.zeros(n_free)
     unit[structure.t8_dof] = 1.0
-    flexibility = spla.splu(K).solve(unit)[structure.t8_dof]
-    return Modes(np.sqrt(eigenvalues[order]), shapes * sign, 1.0 / flexibility)
+    static_shape = spla.splu(K).solve(unit)
+    return Modes(np.sqrt(eigenvalues[order]), shapes * sign, 1.0 / static_shape[structure.t8_dof], static_shape)
 
 
 def dominant_mode(modes: Modes, t8_dof: int) -> int:
