@@ -48,7 +48,7 @@ def _unit_hash(value) -> float:
     return int.from_bytes(digest, "big") / 2.0**64
 
 
-def _to_numpy(array: pa.Array, width: int, column: str) -> np.ndarray:
+def _to_numpy(array: pa.Array, width: int) -> np.ndarray:
     if isinstance(array, pa.ChunkedArray):
         array = array.combine_chunks()
     if pa.types.is_fixed_size_list(array.type):
@@ -66,10 +66,12 @@ def iter_columns(
     fractions: SplitFractions,
     batch_rows: int = 8192,
     fragment_order: np.ndarray | None = None,
+    extra: tuple[str, ...] = (),
 ) -> Iterator[Columns]:
-    """The spec's columns of one split, one record batch at a time, as float64 arrays."""
+    """The spec's columns (and ``extra`` numeric ones) of one split, one record batch at a
+    time, as float64 arrays."""
     code = SPLITS.index(split)
-    names = list(spec.columns)
+    names = list(dict.fromkeys([*spec.columns, *extra]))
     fragments = list(db.dataset().get_fragments())
     order = range(len(fragments)) if fragment_order is None else fragment_order
     for i in order:
@@ -86,9 +88,7 @@ def iter_columns(
                 continue
             groups = batch.column(db.group_column).to_numpy(zero_copy_only=False)
             keep = fractions.codes(groups) == code
-            columns = {
-                name: _to_numpy(batch.column(name), db.width(name), name) for name in names
-            }
+            columns = {name: _to_numpy(batch.column(name), db.width(name)) for name in names}
             for name in spec.zero_columns:
                 keep &= columns[name] == 0.0
             if not keep.any():
@@ -142,11 +142,12 @@ def split_statistics(
 
 
 def load_split(
-    db: Database, spec: SurrogateSpec, split: str, fractions: SplitFractions
+    db: Database, spec: SurrogateSpec, split: str, fractions: SplitFractions,
+    extra: tuple[str, ...] = (),
 ) -> tuple[np.ndarray, np.ndarray, Columns]:
     """A whole split in memory (for evaluation, or training when it fits the cache limit)."""
     xs, ys, raws = [], [], []
-    for columns in iter_columns(db, spec, split, fractions):
+    for columns in iter_columns(db, spec, split, fractions, extra=extra):
         x, y = encode(spec, columns)
         xs.append(x)
         ys.append(y)

@@ -66,7 +66,12 @@ def evaluate_surrogate(
     check_columns(spec, db)
     train_cfg = surrogate.config["train"]
     fractions = SplitFractions(val=train_cfg["val_fraction"], test=train_cfg["test_fraction"])
-    _, _, truth = load_split(db, spec, "test", fractions)
+    if physics is None:
+        from surrogates.physics import SweepPhysics
+
+        physics = SweepPhysics(db)
+    needed = tuple(c for c in getattr(physics, "columns_needed", ()) if db.has(c))
+    _, _, truth = load_split(db, spec, "test", fractions, extra=needed)
     prediction = surrogate.predict(truth)
     headline = per_sample_error(spec.outputs[0], prediction[spec.outputs[0].column],
                                 truth[spec.outputs[0].column])
@@ -85,10 +90,6 @@ def evaluate_surrogate(
 
     from surrogates.timing import time_against_physics
 
-    if physics is None:
-        from surrogates.physics import SweepPhysics
-
-        physics = SweepPhysics(db)
     rows = _first_rows(truth, max_physics_rows)
     timing = time_against_physics(
         surrogate, physics, rows, repeats=timing_repeats, output_names=(*db.outputs, *db.series)

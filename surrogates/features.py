@@ -51,10 +51,11 @@ class Block:
         return value
 
     def decode(self, features: np.ndarray, columns: Columns) -> np.ndarray:
+        """Physical values: (n,) for a scalar column, (n, width) for a list column."""
         value = np.asarray(features, dtype=np.float64).reshape(-1, self.width)
         for step in reversed(self.steps):
             value = _inverse(step, value, columns)
-        return value
+        return value[:, 0] if self.width == 1 else value
 
 
 def _as_2d(value: np.ndarray, width: int) -> np.ndarray:

@@ -25,71 +25,51 @@ from surrogates.features import Columns
 
 
 class PhysicsBackend(Protocol):
-    def simulate(self, columns: Columns) -> Columns:
-        """Rows' input columns → the same rows' output and series columns."""
-
-
-def _candidate_definitions(db: Database) -> list[Path]:
-    local = [db.path / name for name in ("definition.toml", "sweep.toml")]
-    import sweeps
-
-    shipped = sorted(Path(sweeps.__file__).parent.glob("**/*.toml"))
-    return [p for p in (*local, *shipped) if p.is_file()]
-
-
-def find_definition(db: Database) -> Path:
-    """The definition file whose bytes hash to the database's ``definition_sha256``."""
-    wanted = db.provenance.get("definition_sha256")
-    if not wanted:
-        raise InputError(f"--db {db.path}: provenance has no definition_sha256; cannot rerun the physics")
-    for path in _candidate_definitions(db):
-        if hashlib.sha256(path.read_bytes()).hexdigest() == wanted:
-            return path
-    name = db.provenance.get("definition_name", "?")
-    raise InputError(
-        f"--db {db.path}: the sweep definition {name!r} (sha256 {wanted[:12]}) is not beside the "
-        f"database nor among the shipped sweeps; cannot rerun the physics"
-    )
-
-
-class SweepPhysics:
-    """Rerun rows through the sweep adapter of the definition that made the database."""
-
-    def __init__(self, db: Database):
-        from sweeps.adapters import get_adapter
-        from sweeps.definition import load_definition
-
-        self.db = db
-        self.adapter = get_adapter(db.model)
-        self.definition = load_definition(find_definition(db), self.adapter)
-        self.conditions = tuple(self.adapter.conditions(self.definition))
-        condition_columns = {k for c in self.conditions for k in c}
-        # Sampled inputs are the declared inputs the conditions do not set.
-        self.sample_inputs = [n for n in db.inputs if n not in condition_columns]
+    @property
+    def columns_needed(self) -> tuple[str, ...]:
+        """Database columns :meth:`simulate` reads: the keys and the sampled inputs."""
+        return ("sample_id", "condition_id", *self.sample_inputs)
 
     def simulate(self, columns: Columns) -> Columns:
+        """Rerun the given rows as the sweep ran them.
+
+        Rows of one sample that share its inputs run together under their conditions, and
+        samples that run under the same conditions go to the adapter in one call: exactly the
+        batching of the sweep, so the physics is timed as it is really run. A sample whose
+        rows differ (forces predicted per row) runs each row under its own condition.
+        ``rows_computed`` says how many (sample, condition) pairs the adapter computed.
+        """
         sample_ids = np.asarray(columns["sample_id"], dtype=np.int64)
         condition_ids = np.asarray(columns["condition_id"], dtype=np.int64)
-        # The adapter runs whole samples under a list of conditions; run each row's own
-        # condition so the batch is exactly the rows asked for.
-        samples = []
-        for i in range(len(sample_ids)):
-            sample = {"sample_id": int(sample_ids[i])}
-            for name in self.sample_inputs:
-                value = np.asarray(columns[name][i], dtype=np.float64)
-                sample[name] = float(value) if value.ndim == 0 else tuple(value.tolist())
-            samples.append(sample)
-        by_condition: dict[int, list[int]] = {}
-        for i, c in enumerate(condition_ids):
-            by_condition.setdefault(int(c), []).append(i)
+        samples = [self._sample(columns, i) for i in range(len(sample_ids))]
+        calls: dict[tuple[int, ...], list[tuple[dict, list[int]]]] = {}
+        for sid in dict.fromkeys(sample_ids.tolist()):
+            rows = np.flatnonzero(sample_ids == sid).tolist()
+            if all(samples[r] == samples[rows[0]] for r in rows):
+                cids = tuple(int(condition_ids[r]) for r in rows)
+                calls.setdefault(cids, []).append((samples[rows[0]], rows))
+            else:
+                for r in rows:
+                    calls.setdefault((int(condition_ids[r]),), []).append((samples[r], [r]))
         results: list[dict | None] = [None] * len(samples)
-        for c, index in by_condition.items():
-            condition = {**self.conditions[c]}
-            rows = self.adapter.run_shard(self.definition, [samples[i] for i in index], [condition])
-            for i, row in zip(index, rows):
-                results[i] = row
+        self.rows_computed = 0
+        for cids, members in calls.items():
+            conditions = [dict(self.conditions[c]) for c in cids]
+            out = self.adapter.run_shard(self.definition, [m for m, _ in members], conditions)
+            self.rows_computed += len(out)
+            by_key = {(int(row["sample_id"]), int(row["condition_id"])): row for row in out}
+            for sample, rows in members:
+                for k, r in enumerate(rows):
+                    results[r] = by_key[(sample["sample_id"], k)]
         keys = {key for row in results for key in row}
         return {key: _stack([row.get(key) for row in results]) for key in keys}
+
+    def _sample(self, columns: Columns, i: int) -> dict:
+        sample = {"sample_id": int(columns["sample_id"][i])}
+        for name in self.sample_inputs:
+            value = np.asarray(columns[name][i], dtype=np.float64)
+            sample[name] = float(value) if value.ndim == 0 else tuple(value.tolist())
+        return sample
 
 
 def _stack(values: list) -> np.ndarray:

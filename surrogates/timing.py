@@ -51,10 +51,14 @@ def time_against_physics(
         out = physics.simulate(rows)
         physics_s.append(time.perf_counter() - start)
         surrogate_s.append(_time_surrogate(surrogate, rows))
-    physics_per_row = float(np.median(physics_s)) / n
+    # The sweep adapter runs whole samples; when it computed more pairs than were asked for,
+    # the physics' cost per row is per pair it computed.
+    computed = int(getattr(physics, "rows_computed", n) or n)
+    physics_per_row = float(np.median(physics_s)) / computed
     surrogate_per_row = float(np.median(surrogate_s)) / n
     return {
         "batch_rows": int(n),
+        "physics_rows_computed": computed,
         "repeats": int(max(1, repeats)),
         "surrogate_threads": 1,
         "physics_s_per_row": physics_per_row,

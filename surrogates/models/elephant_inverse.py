@@ -11,13 +11,13 @@ from __future__ import annotations
 
 from surrogates.database import Database
 from surrogates.models.base import SurrogateSpec, register, require, scalar
-from surrogates.models.elephant_forward import FORCES, SHAPE, stiffness_blocks
+from surrogates.models.elephant_forward import FORCES, SHAPE, context_blocks
 
 
 @register("elephant-inverse", model="elephant")
 def build(db: Database) -> SurrogateSpec:
     require(db, *FORCES, *SHAPE)
-    inputs = (*(scalar(db, s) for s in SHAPE), *stiffness_blocks(db))
+    inputs = (*(scalar(db, s) for s in SHAPE), *context_blocks(db))
     outputs = tuple(scalar(db, f) for f in FORCES)
     return SurrogateSpec(
         name="elephant-inverse",

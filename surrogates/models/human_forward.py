@@ -23,7 +23,7 @@ SERIES = "t8_displacement_mm"
 REQUIRED_SCALARS = ("d0_mm", "wn_Hz")
 OPTIONAL_SCALARS = ("K_N_per_m", "M_kg", "wd_Hz", "damping_ratio_identified")
 # Multiplicative inputs whose natural scale is logarithmic.
-LOG_INPUTS = ("stiffness_scale", "mass_scale")
+LOG_INPUTS = ("stiffness_scale", "mass_scale", "stiffness_factor", "mass_factor")
 
 
 def input_blocks(db: Database, exclude: tuple[str, ...] = ()):
