@@ -25,9 +25,10 @@ G_k (135 x 27) maps the per-segment forces through the current rod directions, F
 g, and W = diag(1 / bound) makes the weights dimensionless. The least-squares term enters as
 ||R f - Q^T r|| with G = Q R (27 x 27), so the Parameters are small.
 
-Differentiation: velocities and accelerations come from a Savitzky-Golay filter (window 11
-samples = 0.11 s at 100 Hz, cubic), which smooths marker noise while following 1-3 s
-reaches; the window is a documented choice, not tuned per trial.
+Differentiation: positions (for the rod geometry), velocities and accelerations come from
+one Savitzky-Golay filter (window 11 samples = 0.11 s at 100 Hz, cubic), which smooths
+marker noise while following 1-3 s reaches; the window is a documented choice, not tuned
+per trial.
 
 Weights: lam_T = 1e-6 only keeps the problem strictly convex. lam_S is chosen by the
 L-curve (:func:`choose_smoothness_weight`): the corner of maximum curvature of
@@ -86,7 +87,7 @@ def force_bounds_N(trunk: ElephantTrunk) -> tuple[np.ndarray, np.ndarray]:
 
 
 def differentiate(t_s: np.ndarray, positions_m: np.ndarray):
-    """Savitzky-Golay velocity and acceleration of (n_t, ...) positions sampled uniformly."""
+    """Savitzky-Golay smoothed positions, velocities and accelerations of (n_t, ...) samples."""
     t = np.asarray(t_s, dtype=float)
     dt = np.diff(t)
     if t.size < SG_WINDOW:
@@ -96,9 +97,10 @@ def differentiate(t_s: np.ndarray, positions_m: np.ndarray):
     if np.ptp(dt) > 1e-6 * dt.mean():
         raise InputError("t_s must be uniformly sampled for Savitzky-Golay differentiation")
     h = float(dt.mean())
+    pos = savgol_filter(positions_m, SG_WINDOW, SG_POLYORDER, deriv=0, axis=0)
     vel = savgol_filter(positions_m, SG_WINDOW, SG_POLYORDER, deriv=1, delta=h, axis=0)
     acc = savgol_filter(positions_m, SG_WINDOW, SG_POLYORDER, deriv=2, delta=h, axis=0)
-    return vel, acc
+    return pos, vel, acc
 
 
 class StepProblem:
@@ -179,7 +181,9 @@ def estimate_forces(trunk: ElephantTrunk, t_s, positions_m, smoothness_weight: f
         raise InputError(f"positions must be (n_t, {trunk.n_nodes}, 3), got {x_all.shape}")
     if not np.all(np.isfinite(x_all)):
         raise InputError("positions contain NaN or inf")
-    vel, acc = differentiate(t_s, x_all)
+    # The smoothed positions also give the rod geometry: the passive rod forces are large
+    # (stiff short radial rods), so raw marker noise in lengths would swamp the estimate.
+    x_all, vel, acc = differentiate(t_s, x_all)
     problem = problem or StepProblem(trunk)
     force_ref = trunk.total_mass_kg * trunk.gravity_m_s2
     n_t = x_all.shape[0]
@@ -205,7 +209,7 @@ def estimate_forces(trunk: ElephantTrunk, t_s, positions_m, smoothness_weight: f
 
 
 def choose_smoothness_weight(trunk: ElephantTrunk, t_s, positions_m,
-                             grid=tuple(np.logspace(-7, -1, 7))) -> dict:
+                             grid=tuple(np.logspace(-7, -1, 5))) -> dict:
     """L-curve corner over ``grid``: the weight of maximum curvature of
     (log ||G f - r||, log ||W diff f||), with the curve's points for the record."""
     problem = StepProblem(trunk)

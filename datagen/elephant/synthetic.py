@@ -16,9 +16,9 @@ T ~ U(1, 3) s, to a target pattern, then holds:
 
 * tone: F_mL ~ U(110, 150) kPa, F_R ~ U(10, 30) kPa, dF_L = 0;
 * bending: dF_L = sigma_bend * w(s), w a Gaussian bump along the trunk (random centre and
-  width: varied reaching targets), sigma_bend ~ U(100, 300) kPa for B and U(120, 200) kPa for
+  width: varied reaching targets), sigma_bend ~ U(100, 300) kPa for B and U(130, 200) kPa for
   BE, dorsal side only (dF_L >= 0) so the curvature norm K and dF_L share a sign;
-* elongation (BE only): F_R ~ U(150, 300) kPa while the longitudinal muscles relax to
+* elongation (BE only): F_R ~ U(200, 300) kPa while the longitudinal muscles relax to
   F_mL = dF_L / 2 + U(2, 10) kPa: the hydrostat antagonism described by Dagenais et al.
   (seed 001). In B trials F_R stays at its tone and F_mL = max(tone, dF_L / 2 + 2 kPa), so
   the ventral rod never pushes.
@@ -49,8 +49,8 @@ SCHEMA_COLUMNS = ("trial", "movement_class", "t_s", "section", "x_m", "y_m", "z_
 KPA = 1.0e3
 TONE_LONGITUDINAL_KPA = (110.0, 150.0)
 TONE_RADIAL_KPA = (10.0, 30.0)
-BEND_KPA = {"B": (100.0, 300.0), "BE": (120.0, 200.0)}
-RADIAL_KPA = (150.0, 300.0)
+BEND_KPA = {"B": (100.0, 300.0), "BE": (130.0, 200.0)}
+RADIAL_KPA = (200.0, 300.0)
 RELAXED_LONGITUDINAL_KPA = (2.0, 10.0)
 
 
