@@ -9,7 +9,8 @@ record_hz. Same inputs give the same output; no randomness here.
 
 Time step: the default is the explicit bound of :func:`datagen.elephant.rods.stable_time_step`
 rounded down so that it divides the control and record periods exactly. Velocity-dependent
-forces (Kelvin-Voigt, drag) use the half-step velocity, the usual explicit treatment.
+forces (Kelvin-Voigt, drag) use the velocity predicted at the full step from the half-step
+velocity and the last acceleration (explicit, second order).
 
 Initial state: the static equilibrium under the first control interval's forces (computed
 once per distinct first control), at rest, unless positions/velocities are given.
@@ -108,9 +109,9 @@ def simulate_batch(
     x0 = _equilibria(trunk, controls[:, 0]) if initial_positions_m is None else \
         np.broadcast_to(np.asarray(initial_positions_m, float), (batch, trunk.n_nodes, 3))
     # Internal layout (node, xyz, batch): rod end gathers are contiguous row takes.
-    x = np.ascontiguousarray(np.transpose(x0, (1, 2, 0)))
-    v = np.zeros_like(x) if initial_velocities_m_s is None else np.ascontiguousarray(
-        np.transpose(np.broadcast_to(initial_velocities_m_s, x0.shape), (1, 2, 0)))
+    x = np.array(np.transpose(x0, (1, 2, 0)), order="C")  # a writable copy
+    v = np.zeros_like(x) if initial_velocities_m_s is None else np.array(
+        np.transpose(np.broadcast_to(initial_velocities_m_s, x0.shape), (1, 2, 0)), order="C")
     ctrl_T = np.ascontiguousarray(np.transpose(controls, (1, 2, 0)))  # (n_ctrl, R, B)
 
     n_rec = n_steps // steps_per_record + 1
@@ -126,10 +127,18 @@ def simulate_batch(
                      mininterval=0.5, leave=False):
         v += half * acc
         x += dt * v
-        ctrl_idx = min(step // steps_per_control, n_ctrl - 1)
-        active = ctrl_T[ctrl_idx]
-        acc = accelerations(system, x, v, active)
+        # The closing half-kick uses the control of the interval just integrated; at a
+        # control switch the opening half-kick of the next step gets a fresh evaluation
+        # with the new control (otherwise each switch costs an O(dt) impulse error).
+        active = ctrl_T[min((step - 1) // steps_per_control, n_ctrl - 1)]
+        # Velocity-dependent forces see v predicted at the full step (v_half + dt/2 a_n),
+        # which keeps the damping term second order instead of lagging by dt/2.
+        v_pred = v + half * acc
+        acc = accelerations(system, x, v_pred, active)
         v += half * acc
+        next_ctrl = min(step // steps_per_control, n_ctrl - 1)
+        if step % steps_per_control == 0 and next_ctrl != (step - 1) // steps_per_control:
+            acc = accelerations(system, x, v, ctrl_T[next_ctrl])
         if step % steps_per_record == 0:
             r = step // steps_per_record
             rec_x[r], rec_v[r] = x, v

@@ -1,0 +1,147 @@
+"""Benchmarks of the elephant model (not tests: nothing here asserts a time).
+
+Contract: :func:`run(quick)` returns a dict of measured figures, medians over repeats and
+ratios measured side by side in the same process:
+
+* forward simulation of one reach (2 s; 0.5 s when quick) with the batched Verlet
+  integrator at batch 1 and batch 256 (32 when quick), against scipy ``solve_ivp`` RK45 on
+  the same controls and initial state: seconds per trajectory, speed-ups, and the largest
+  tip distance between the two integrators;
+* one force-estimation step: the DPP cvxpy problem re-solved with warm start, the same
+  problem rebuilt and solved every step, and a scipy ``least_squares`` formulation of the
+  same objective (box bounds on dorsal, ventral and radial tensions): median ms per step.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+
+import numpy as np
+
+
+def _median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def _forward(quick: bool) -> dict:
+    from datagen.elephant.dynamics import simulate_batch
+    from datagen.elephant.reference import simulate_reference
+    from datagen.elephant.synthetic import _programme, muscle_areas_m2
+    from datagen.elephant.trunk import ElephantTrunk
+
+    trunk = ElephantTrunk()
+    duration = 0.5 if quick else 2.0
+    big = 32 if quick else 256
+    rng = np.random.default_rng(0)
+    programme = _programme(rng, muscle_areas_m2(trunk), "BE", duration)[None]
+    first = simulate_batch(trunk, programme, 1.0 / 100)  # equilibrium start, reused below
+    x0 = first.positions_m[0, 0]
+    batch_big = np.repeat(programme, big, axis=0)
+    repeats = 1 if quick else 3
+    t_one = _median_time(lambda: simulate_batch(trunk, programme, duration, initial_positions_m=x0), repeats)
+    t_big = _median_time(lambda: simulate_batch(trunk, batch_big, duration, initial_positions_m=x0), repeats)
+    fast = simulate_batch(trunk, programme, duration, initial_positions_m=x0)
+    start = time.perf_counter()
+    _, ref = simulate_reference(trunk, trunk.rod_tensions(programme[0]), duration, x0)
+    t_ivp = time.perf_counter() - start
+    tip_gap = float(np.max(np.linalg.norm(ref[:, -1] - fast.positions_m[0, :, -1], axis=-1)))
+    return {
+        "duration_s": duration,
+        "dt_s": fast.dt_s,
+        "batch_size_large": big,
+        "seconds_per_trajectory_batch1": t_one,
+        "seconds_per_trajectory_batch_large": t_big / big,
+        "seconds_per_trajectory_solve_ivp": t_ivp,
+        "speedup_batch1_vs_solve_ivp": t_ivp / t_one,
+        "speedup_batch_large_vs_solve_ivp": t_ivp / (t_big / big),
+        "tip_max_gap_vs_solve_ivp_m": tip_gap,
+    }
+
+
+def _estimation(quick: bool) -> dict:
+    import cvxpy as cp
+    from scipy.optimize import least_squares
+
+    from datagen.elephant.estimation import (TIKHONOV_WEIGHT, StepProblem, differentiate,
+                                             force_bounds_N, step_system)
+    from datagen.elephant.synthetic import generate_reaching_trials
+    from datagen.elephant.trunk import ElephantTrunk
+
+    trunk = ElephantTrunk()
+    _, truth = generate_reaching_trials(1, seed=3, trunk=trunk)
+    x, v, a = differentiate(truth.t_s[0], truth.positions_m[0])
+    n_steps = 20 if quick else 60
+    steps = np.linspace(5, x.shape[0] - 6, n_steps).astype(int)
+    f_ref = trunk.total_mass_kg * trunk.gravity_m_s2
+    systems = []
+    for k in steps:
+        G, r = step_system(trunk, x[k], v[k], a[k])
+        q, R = np.linalg.qr(G / f_ref)
+        systems.append((G, r, R, q.T @ (r / f_ref)))
+    lam = 1e-4
+    problem = StepProblem(trunk)
+    f_prev = np.zeros(problem.n)
+    problem.solve(systems[0][2], systems[0][3], f_prev, lam)  # compile once, outside timing
+
+    dpp_times, rebuild_times, lsq_times, agree = [], [], [], []
+    for G, r, R, c in systems:
+        start = time.perf_counter()
+        f_dpp, _, _ = problem.solve(R, c, f_prev, lam)
+        dpp_times.append(time.perf_counter() - start)
+
+        start = time.perf_counter()
+        fresh = StepProblem.__new__(StepProblem)
+        StepProblem.__init__(fresh, trunk)
+        fresh.solve(R, c, f_prev, lam)
+        rebuild_times.append(time.perf_counter() - start)
+
+        long_max, rad_max = force_bounds_N(trunk)
+        w = 1.0 / np.stack([long_max, long_max, rad_max], -1).ravel()
+        # Variables (dorsal, ventral, radial) tensions: the tension-only constraints become
+        # box bounds; map back to (dF_L, F_mL, F_R).
+        T = np.zeros((problem.n, problem.n))
+        for s in range(problem.n // 3):
+            T[3 * s, 3 * s], T[3 * s, 3 * s + 1] = 1.0, -1.0
+            T[3 * s + 1, 3 * s], T[3 * s + 1, 3 * s + 1] = 0.5, 0.5
+            T[3 * s + 2, 3 * s + 2] = 1.0
+        hi = np.stack([long_max, long_max, rad_max], -1).ravel()
+
+        def residual(z):
+            f = T @ z
+            return np.concatenate([R @ f - c, np.sqrt(TIKHONOV_WEIGHT) * w * f,
+                                   np.sqrt(lam) * w * (f - f_prev)])
+
+        jac = np.vstack([R @ T, np.sqrt(TIKHONOV_WEIGHT) * w[:, None] * T, np.sqrt(lam) * w[:, None] * T])
+        start = time.perf_counter()
+        sol = least_squares(residual, np.clip(np.linalg.pinv(T) @ f_prev, 0, hi), jac=lambda z: jac,
+                            bounds=(np.zeros(problem.n), hi), method="trf")
+        lsq_times.append(time.perf_counter() - start)
+        agree.append(float(np.linalg.norm(T @ sol.x - f_dpp) / max(np.linalg.norm(f_dpp), 1e-9)))
+        f_prev = f_dpp
+    return {
+        "n_steps": int(n_steps),
+        "solver": problem.solver,
+        "cvxpy_version": cp.__version__,
+        "ms_per_step_dpp_warm": 1e3 * float(np.median(dpp_times)),
+        "ms_per_step_rebuilt": 1e3 * float(np.median(rebuild_times)),
+        "ms_per_step_scipy_least_squares": 1e3 * float(np.median(lsq_times)),
+        "speedup_dpp_vs_rebuilt": float(np.median(rebuild_times) / np.median(dpp_times)),
+        "least_squares_rel_gap_to_dpp": float(np.median(agree)),
+    }
+
+
+def run(quick: bool = False) -> dict:
+    """All elephant benchmarks; see the module docstring."""
+    return {
+        "model": "elephant",
+        "quick": bool(quick),
+        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
+        "forward": _forward(quick),
+        "force_estimation_step": _estimation(quick),
+    }
