@@ -1,8 +1,9 @@
 """``run_demo(out_dir, quick, ...)``: the main job end to end, on embedded defaults.
 
-Contract: the steps run in order — the quickstart sweep of each model into Parquet, a small
-surrogate per model, the validations against the experimental tables and the stereotypical
-laws, the 3D trunk views, and a hidden-effect diagnosis — each writing under ``out_dir``
+Contract: the steps run in order — the human validation against the experimental table
+(which calibrates the subject the later steps use), the quickstart sweep of each model into
+Parquet, a small surrogate per model, the elephant validation against the stereotypical laws,
+the 3D trunk views, and a hidden-effect diagnosis — each writing under ``out_dir``
 and into one recording, ``out_dir/demo.rrd``. ``out_dir/report.md`` and ``demo.json`` are
 written at the end whatever happened. The return value is the exit code: 0 when every step
 ran, 1 when one failed or was skipped, 2 when ``--spawn`` found no viewer (the files are
@@ -54,12 +55,14 @@ def plan(quick: bool):
     from datagen.demo.validate_step import validate_elephant_step, validate_human_step
 
     steps = [
+        # First: it calibrates subject P1, and the sweep (whose forked workers inherit the
+        # cache), the synthetic measurements and the 3D view all reuse that calibration.
+        ("validate_human", "validation: human calibration against Table 2", validate_human_step, ()),
         ("sweep_human", "quickstart sweep: human FE model", sweep_step("human"), ()),
         ("sweep_elephant", "quickstart sweep: elephant rod model", sweep_step("elephant"), ()),
         ("surrogate_human", "surrogate: human-forward", surrogate_step("human-forward", "human"), ("sweep_human",)),
         ("surrogate_elephant", "surrogate: elephant-forward", surrogate_step("elephant-forward", "elephant"),
          ("sweep_elephant",)),
-        ("validate_human", "validation: human calibration against Table 2", validate_human_step, ()),
         ("validate_elephant", "validation: elephant stereotypical laws", validate_elephant_step, ()),
         # After the human validation, so the FE view shows the calibrated subject.
         ("trunk_views", "3D trunk views (FE nodes and elements, rods by active force)", trunk_views_step, ()),

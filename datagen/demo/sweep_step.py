@@ -4,9 +4,10 @@ Contract: ``sweep_step(model)`` returns a step that runs the shipped quickstart 
 for ``model`` (``sweeps/quickstart*.toml`` whose ``[sweep] model`` matches) into
 ``DIR/db/<model>``, logs the parameter scatter and the per-sample properties (keyed by
 ``sample_id``) to the demo recording, saves a scatter plot, and hands the database path on as
-``ctx.artifacts["db_<model>"]``. With ``--quick`` it runs a copy of the definition with
-``n_samples`` cut to ``QUICK_SAMPLES`` (the copy is written beside the database, so the
-database's provenance names the definition that actually ran).
+``ctx.artifacts["db_<model>"]``. The demo runs a copy of the definition with ``n_samples``
+set to ``DEMO_SAMPLES`` (enough samples that the surrogate's split by ``sample_id`` leaves
+training, validation and test samples; fewer with ``--quick``). The copy is written to
+``DIR/definitions/``, so the database's provenance names the definition that actually ran.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from datagen.demo.steps import DemoContext
 
-QUICK_SAMPLES = {"human": 16, "elephant": 16}
+DEMO_SAMPLES = {"human": {"quick": 32, "full": 96}, "elephant": {"quick": 24, "full": 48}}
 
 
 def quickstart_definition(model: str) -> Path:
@@ -33,14 +34,13 @@ def quickstart_definition(model: str) -> Path:
     raise FileNotFoundError(f"no quickstart sweep definition for the {model} model under {root}")
 
 
-def _quick_copy(path: Path, model: str, out_dir: Path) -> Path:
+def demo_copy(path: Path, n_samples: int, out_dir: Path) -> Path:
+    """A copy of the definition at ``path`` with ``n_samples`` replaced, in ``out_dir/definitions``."""
     text = path.read_text()
-    n_max = QUICK_SAMPLES[model]
-    text, n_subs = re.subn(r"(?m)^(\s*n_samples\s*=\s*)(\d+)",
-                           lambda m: f"{m.group(1)}{min(int(m.group(2)), n_max)}", text)
+    text, n_subs = re.subn(r"(?m)^(\s*n_samples\s*=\s*)(\d+)", lambda m: f"{m.group(1)}{n_samples}", text)
     if n_subs != 1:
-        raise ValueError(f"{path.name}: expected one n_samples line to shorten for --quick")
-    copy = out_dir / "definitions" / f"{path.stem}_quick.toml"
+        raise ValueError(f"{path.name}: expected one n_samples line to set for the demo")
+    copy = out_dir / "definitions" / f"{path.stem}_demo.toml"
     copy.parent.mkdir(parents=True, exist_ok=True)
     copy.write_text(text)
     return copy
@@ -93,9 +93,8 @@ def sweep_step(model: str):
 
         from datagen.viz.sweep import log_parameter_scatter, log_sample_properties
 
-        definition = quickstart_definition(model)
-        if ctx.quick:
-            definition = _quick_copy(definition, model, ctx.out_dir)
+        n_samples = DEMO_SAMPLES[model]["quick" if ctx.quick else "full"]
+        definition = demo_copy(quickstart_definition(model), n_samples, ctx.out_dir)
         db = run_sweep(definition, ctx.out_dir / "db" / model, workers=default_workers(),
                        progress=ctx.progress)
         ctx.artifacts[f"db_{model}"] = db

@@ -2,10 +2,14 @@
 
 Contract:
 
-- ``validate_human_step`` runs ``trunklab calibrate human --table <Table 2> --json OUT``
-  (the seed-000 subjects' identified step-response parameters,
-  ``datasets/experimental/human_trunk_table2.csv``) and reports, per subject and load case,
-  how the calibrated model's identified parameters compare with the table.
+- ``validate_human_step`` compares the calibrated model with Table 2 of seed 000 (the
+  subjects' identified step-response parameters, ``datasets/experimental/human_trunk_table2.csv``).
+  The full demo runs ``trunklab calibrate human --table <Table 2> --json OUT`` (both subjects,
+  per load case and per subject). ``--quick`` calibrates subject P1 once (the same cached
+  calibration the sweep, the synthetic measurements and the 3D view reuse), simulates its
+  three load cases, identifies them as the experiment does, and reports the relative error of
+  d0, ω_n and ε against each Table-2 row; rows the table itself contradicts (its relations
+  fail, see ``datagen.human.table.check_row``) are reported, not scored.
 - ``validate_elephant_step`` runs ``trunklab elephant reproduce --trials N --seed S --json
   OUT`` (the seed-001 pipeline on synthetic trials: force estimation, then the stereotypical
   multilinear laws from shape to force) and reports its errors beside the paper's.
@@ -60,9 +64,50 @@ def _headline(payload, depth: int = 0) -> dict:
     return flat
 
 
+QUICK_SUBJECT = "P1"
+# Table-2 columns and the identified feature each is compared with (name, table column, scale to table units).
+_FEATURES = (("d0_mm", "overshoot_d0_mm", "d0_m", 1e3), ("wn_Hz", "wn_Hz", "wn_Hz", 1.0),
+             ("damping_ratio", "damping_ratio", "damping_ratio", 1.0))
+
+
+def _quick_human(ctx: DemoContext, out: Path) -> dict:
+    from datagen.human import calibrated_parameters
+    from datagen.human.anthropometry import subject_anthropometry
+    from datagen.human.calibration import simulated_features
+    from datagen.human.table import check_row, load_table
+
+    params = calibrated_parameters(QUICK_SUBJECT)
+    anthropometry = subject_anthropometry(QUICK_SUBJECT)
+    rows = []
+    for row in load_table(_repo_table()).to_dict("records"):
+        if row["subject"] != QUICK_SUBJECT:
+            continue
+        features = simulated_features(anthropometry, params, float(row["force_max_N"])).as_dict()
+        simulated = {name: features[attr] * scale for name, _, attr, scale in _FEATURES}
+        measured = {name: float(row[column]) for name, column, _, _ in _FEATURES}
+        rows.append({"force_max_N": float(row["force_max_N"]), "consistent": not check_row(row),
+                     "measured": measured, "simulated": simulated,
+                     "rel_error": {k: simulated[k] / measured[k] - 1.0 for k in simulated}})
+    scored = [r for r in rows if r["consistent"]]
+    payload = {"subject": QUICK_SUBJECT, "parameters": params.__dict__.copy(), "rows": rows,
+               "n_rows_scored": len(scored),
+               **{f"max_rel_error_{name}": max((abs(r["rel_error"][name]) for r in scored), default=None)
+                  for name, *_ in _FEATURES}}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(payload, indent=2))
+    return payload
+
+
 def validate_human_step(ctx: DemoContext) -> dict:
-    out = ctx.out_dir / "validation" / "human_calibration.json"
-    payload = _run_command(["calibrate", "human", "--table", str(_repo_table()), "--json", str(out)], out)
+    if ctx.quick:
+        out = ctx.out_dir / "validation" / "human_p1_vs_table2.json"
+        payload = _quick_human(ctx, out)
+    else:
+        out = ctx.out_dir / "validation" / "human_calibration.json"
+        payload = _run_command(["calibrate", "human", "--table", str(_repo_table()), "--json", str(out)], out)
+        from datagen.human import calibrated_parameters
+
+        calibrated_parameters(QUICK_SUBJECT)  # warm the in-process cache the later steps use
     ctx.artifacts["calibration"] = payload
     return {"json": str(out), **_headline(payload)}
 

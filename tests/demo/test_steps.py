@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.demo.sweep_step import _quick_copy
+from datagen.demo.sweep_step import demo_copy
 
 
 def test_demo_trunk_motion_settles_to_the_static_t8_deflection():
@@ -32,15 +32,14 @@ def test_demo_trunk_motion_settles_to_the_static_t8_deflection():
     assert np.all(response.node_displacement_m[:, fixed, :] == 0.0)
 
 
-def test_quick_copy_cuts_only_n_samples(tmp_path):
+def test_demo_copy_sets_only_n_samples(tmp_path):
     source = tmp_path / "quickstart.toml"
     source.write_text('[sweep]\nmodel = "human"\nn_samples = 256\nseed = 3\n\n[parameters.x]\nn_samples_note = 1\n')
-    copy = _quick_copy(source, "human", tmp_path)
-    text = copy.read_text()
-    assert "n_samples = 16" in text and "seed = 3" in text and "n_samples_note = 1" in text
+    text = demo_copy(source, 32, tmp_path).read_text()
+    assert "n_samples = 32" in text and "seed = 3" in text and "n_samples_note = 1" in text
     (tmp_path / "bad.toml").write_text("[sweep]\nmodel = 'human'\n")
     with pytest.raises(ValueError, match="n_samples"):
-        _quick_copy(tmp_path / "bad.toml", "human", tmp_path)
+        demo_copy(tmp_path / "bad.toml", 32, tmp_path)
 
 
 def test_diagnosis_recording_is_merged_into_the_demo_stream(tmp_path):
