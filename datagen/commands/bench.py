@@ -31,6 +31,20 @@ RATIO_KEYS = ("modal_vs_full_newmark", "batched_rod_vs_solve_ivp", "dpp_vs_rebui
 THROUGHPUT_KEYS = ("sweep_throughput", "throughput")
 SPEEDUP_FIELDS = ("speedup", "ratio", "value", "factor")
 
+# Where a package bench that does not use the headline key reports the same measurement:
+# ratio key -> (module, section of its result, speed-up field, accuracy fields, detail fields).
+ALIASES = {
+    "batched_rod_vs_solve_ivp": ("datagen.elephant.bench", "forward", "speedup_batch_large_vs_solve_ivp",
+                                 ("tip_max_gap_vs_solve_ivp_m",),
+                                 ("speedup_batch1_vs_solve_ivp", "batch_size_large", "duration_s", "dt_s",
+                                  "seconds_per_trajectory_batch1", "seconds_per_trajectory_batch_large",
+                                  "seconds_per_trajectory_solve_ivp")),
+    "dpp_vs_rebuilt_cvxpy": ("datagen.elephant.bench", "force_estimation_step", "speedup_dpp_vs_rebuilt",
+                             ("dpp_vs_rebuilt_rel_gap", "least_squares_rel_gap_to_dpp"),
+                             ("ms_per_step_dpp_warm", "ms_per_step_rebuilt", "ms_per_step_scipy_least_squares",
+                              "solver", "n_steps")),
+}
+
 
 def register(subparsers) -> None:
     bench = subparsers.add_parser("bench", help="measure the headline speed-ups and their accuracy")
@@ -112,12 +126,7 @@ def run_benches(quick: bool, modules=BENCHES) -> dict:
             continue
         packages[module_name] = {"status": "ok", "seconds": time.perf_counter() - start, "result": result}
 
-    ratios: dict[str, dict] = {}
-    for key in RATIO_KEYS:
-        found = [(name, _find(p["result"], key)) for name, p in packages.items() if p["status"] == "ok"]
-        found = [(name, value) for name, value in found if value is not None]
-        ratios[key] = ({**normalise_ratio(found[0][1]), "source": found[0][0]} if found
-                       else {"speedup": None, "accuracy": None, "status": "missing"})
+    ratios = {key: _ratio(key, packages) for key in RATIO_KEYS}
     sweep = packages.get("sweeps.bench", {})
     throughput = None
     if sweep.get("status") == "ok":
@@ -126,6 +135,23 @@ def run_benches(quick: bool, modules=BENCHES) -> dict:
     return {"quick": quick, "machine": machine_info(), "ratios": ratios,
             "sweep_throughput": throughput if throughput is not None else {"status": "missing"},
             "packages": packages}
+
+
+def _ratio(key: str, packages: dict) -> dict:
+    """One headline ratio from the package results: its own key first, then its alias."""
+    for name, package in packages.items():
+        if package["status"] == "ok" and (value := _find(package["result"], key)) is not None:
+            return {**normalise_ratio(value), "source": name}
+    if key in ALIASES:
+        module, section, speed_field, accuracy_fields, detail_fields = ALIASES[key]
+        package = packages.get(module, {})
+        part = package.get("result", {}).get(section) if package.get("status") == "ok" else None
+        if isinstance(part, dict) and isinstance(part.get(speed_field), (int, float)):
+            accuracy = {f: part[f] for f in accuracy_fields if f in part} or None
+            return {"speedup": float(part[speed_field]), "accuracy": accuracy,
+                    **{f: part[f] for f in detail_fields if f in part},
+                    "source": f"{module}: {section}.{speed_field}"}
+    return {"speedup": None, "accuracy": None, "status": "missing"}
 
 
 def _cell(value, spec=".3g") -> str:

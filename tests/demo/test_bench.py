@@ -48,3 +48,14 @@ def test_cli_rejects_unknown_modules_and_unwritable_json(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     assert main(["bench", "--json", str(blocker / "out.json")]) == 2
+
+
+def test_aliased_figures_are_mapped_with_their_accuracy(monkeypatch):
+    _fake_bench(monkeypatch, "datagen.elephant.bench", {"forward": {
+        "speedup_batch_large_vs_solve_ivp": 80.0, "tip_max_gap_vs_solve_ivp_m": 2e-4,
+        "speedup_batch1_vs_solve_ivp": 9.0}})
+    document = run_benches(True, ("datagen.elephant.bench",))
+    rod = document["ratios"]["batched_rod_vs_solve_ivp"]
+    assert rod["speedup"] == 80.0 and rod["accuracy"] == {"tip_max_gap_vs_solve_ivp_m": 2e-4}
+    assert rod["speedup_batch1_vs_solve_ivp"] == 9.0
+    assert document["ratios"]["dpp_vs_rebuilt_cvxpy"]["status"] == "missing"
