@@ -9,8 +9,9 @@ record_hz. Same inputs give the same output; no randomness here.
 
 Time step: the default is the explicit bound of :func:`datagen.elephant.rods.stable_time_step`
 rounded down so that it divides the control and record periods exactly. Velocity-dependent
-forces (Kelvin-Voigt, drag) use the velocity predicted at the full step from the half-step
-velocity and the last acceleration (explicit, second order).
+forces (Kelvin-Voigt, drag) use the half-step velocity, the usual explicit treatment
+(first order in the damping force only; the measured tip gap to solve_ivp stays far below
+1 mm, see ``trunklab bench``).
 
 Initial state: the static equilibrium under the first control interval's forces (computed
 once per distinct first control), at rest, unless positions/velocities are given.
@@ -131,10 +132,10 @@ def simulate_batch(
         # control switch the opening half-kick of the next step gets a fresh evaluation
         # with the new control (otherwise each switch costs an O(dt) impulse error).
         active = ctrl_T[min((step - 1) // steps_per_control, n_ctrl - 1)]
-        # Velocity-dependent forces see v predicted at the full step (v_half + dt/2 a_n),
-        # which keeps the damping term second order instead of lagging by dt/2.
-        v_pred = v + half * acc
-        acc = accelerations(system, x, v_pred, active)
+        # Velocity-dependent forces see the half-step velocity (explicit, lagging by dt/2):
+        # an extrapolated full-step velocity would be more accurate but shrinks the stable
+        # step of the stiff, damped radial rods well below the bound used here.
+        acc = accelerations(system, x, v, active)
         v += half * acc
         next_ctrl = min(step // steps_per_control, n_ctrl - 1)
         if step % steps_per_control == 0 and next_ctrl != (step - 1) // steps_per_control:

@@ -9,6 +9,8 @@ stiffness) and solves K phi = omega^2 M phi on the free DOFs.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -19,6 +21,18 @@ def _residual(system: RodSystem, x, active, load):
     forces, _ = internal_forces(system, x, None, None if active is None else load * active)
     gravity = load * system.node_mass_kg[:, None] * system.gravity_m_s2[None, :]
     return (forces + gravity).reshape(-1)[system.free_dofs]
+
+
+def _newton_step(K: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """Solve K dx = residual; a slack mechanism (a string at zero tension has no lateral
+    stiffness) makes K singular, and then the minimum-norm step is taken."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        # LU via LAPACK directly: much faster than np.linalg.solve under thread contention.
+        step = sla.lu_solve(sla.lu_factor(K, check_finite=False), residual, check_finite=False)
+    if not np.all(np.isfinite(step)) or np.linalg.norm(K @ step - residual) > 1e-8 * (1 + np.linalg.norm(residual)):
+        step = np.linalg.lstsq(K, residual, rcond=1e-12)[0]
+    return step
 
 
 def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = None,
@@ -42,8 +56,7 @@ def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = 
             if norm < tol_N * scale:
                 break
             K = tangent_stiffness(system, x, None if active_tension_N is None else load * active_tension_N)
-            # LU via LAPACK directly: much faster than np.linalg.solve under thread contention.
-            step = sla.lu_solve(sla.lu_factor(K[np.ix_(free, free)]), res)
+            step = _newton_step(K[np.ix_(free, free)], res)
             # Backtracking keeps Newton from overshooting through a buckled state.
             alpha = 1.0
             while alpha > 1e-3:
