@@ -1,11 +1,14 @@
 """Parquet → numpy → torch, streamed shard by shard; the train/val/test split is by sample.
 
 The split hashes the database's group column (``subject_id`` or ``trunk_id`` when the sweep
-has one, else ``sample_id``) with BLAKE2b into [0, 1): a sample is in ``test`` when the hash is
-below the test fraction, in ``val`` when below test + val, else in ``train``. It depends on
-nothing but the id, so it is the same for every seed, every shard layout and every row order,
-and all rows of one subject land in the same split (no leak between force levels of one
-subject). Only rows with ``status == "ok"`` are read.
+has one, else ``sample_id``) with BLAKE2b into [0, 1): a sample is in ``test`` when its hash is
+below ``test_cut``, in ``val`` when below ``val_cut``, else in ``train``. The cuts are placed
+between the sorted hashes of the database's samples (:func:`split_for`) so that even a small
+database gets the asked-for share of samples, at least one, in each held-out split; they are
+saved with the model, so evaluation re-derives exactly the same held-out samples. Membership
+depends on the id alone, never on seed, shard layout or row order, and all rows of one
+sample (its force levels, its stiffness cases) land in the same split. Only rows with
+``status == "ok"`` are read.
 
 Nothing here loads a whole database: :func:`iter_columns` yields one record batch at a time,
 the normalisation statistics are streamed sums, and :func:`iter_minibatches` shuffles within a
@@ -31,16 +34,34 @@ SPLITS = ("train", "val", "test")
 
 
 @dataclass(frozen=True)
-class SplitFractions:
-    """Fractions of samples held out for validation (early stopping) and testing."""
+class SampleSplit:
+    """Hash cuts: test below ``test_cut``, validation below ``val_cut``, training above."""
 
-    val: float = 0.15
-    test: float = 0.15
+    test_cut: float = 0.15
+    val_cut: float = 0.30
 
     def codes(self, groups: np.ndarray) -> np.ndarray:
         """0 train, 1 val, 2 test for each group id."""
         u = np.array([_unit_hash(g) for g in groups], dtype=np.float64)
-        return np.where(u < self.test, 2, np.where(u < self.test + self.val, 1, 0))
+        return np.where(u < self.test_cut, 2, np.where(u < self.val_cut, 1, 0))
+
+
+def split_for(db: Database, val_fraction: float, test_fraction: float) -> SampleSplit:
+    """Cuts that put round(fraction × samples), at least one, into each held-out split."""
+    hashes = set()
+    for batch in db.dataset().to_batches(columns=[db.group_column], filter=ds.field("status") == "ok"):
+        hashes.update(_unit_hash(g) for g in batch.column(0).to_numpy(zero_copy_only=False))
+    u = np.sort(np.fromiter(hashes, dtype=np.float64))
+    n = len(u)
+    n_test = max(1, int(round(test_fraction * n)))
+    n_val = max(1, int(round(val_fraction * n)))
+    if n < n_test + n_val + 1:
+        raise InputError(
+            f"--db {db.path}: {n} usable samples (by {db.group_column}); a train, a validation "
+            f"and a test split need at least 3, so a split would be empty"
+        )
+    cut = lambda k: float(0.5 * (u[k - 1] + u[k]))  # noqa: E731 - midway between two samples
+    return SampleSplit(test_cut=cut(n_test), val_cut=cut(n_test + n_val))
 
 
 def _unit_hash(value) -> float:
@@ -63,7 +84,7 @@ def iter_columns(
     db: Database,
     spec: SurrogateSpec,
     split: str,
-    fractions: SplitFractions,
+    fractions: SampleSplit,
     batch_rows: int = 8192,
     fragment_order: np.ndarray | None = None,
     extra: tuple[str, ...] = (),
@@ -117,7 +138,7 @@ def encode(spec: SurrogateSpec, columns: Columns) -> tuple[np.ndarray, np.ndarra
 
 
 def split_statistics(
-    db: Database, spec: SurrogateSpec, fractions: SplitFractions
+    db: Database, spec: SurrogateSpec, fractions: SampleSplit
 ) -> tuple[Normaliser, Normaliser, dict[str, int]]:
     """Normalisers from the training split, and the number of rows in each split."""
     moments_x = RunningMoments(spec.n_inputs)
@@ -142,7 +163,7 @@ def split_statistics(
 
 
 def load_split(
-    db: Database, spec: SurrogateSpec, split: str, fractions: SplitFractions,
+    db: Database, spec: SurrogateSpec, split: str, fractions: SampleSplit,
     extra: tuple[str, ...] = (),
 ) -> tuple[np.ndarray, np.ndarray, Columns]:
     """A whole split in memory (for evaluation, or training when it fits the cache limit)."""
@@ -161,7 +182,7 @@ def load_split(
 def iter_minibatches(
     db: Database,
     spec: SurrogateSpec,
-    fractions: SplitFractions,
+    fractions: SampleSplit,
     rng: np.random.Generator,
     batch_size: int,
     buffer_rows: int = 65536,

@@ -27,7 +27,7 @@ import numpy as np
 
 from datagen.errors import InputError
 from surrogates.checkpoint import load_surrogate, write_metrics
-from surrogates.data import SplitFractions, load_split
+from surrogates.data import SampleSplit, load_split
 from surrogates.database import open_database
 from surrogates.metrics import heldout_errors, per_sample_error, region_errors
 from surrogates.models.base import check_columns
@@ -64,8 +64,7 @@ def evaluate_surrogate(
             f"{trained_on['schema_version']!r}"
         )
     check_columns(spec, db)
-    train_cfg = surrogate.config["train"]
-    fractions = SplitFractions(val=train_cfg["val_fraction"], test=train_cfg["test_fraction"])
+    fractions = SampleSplit(**surrogate.config["split"])
     if physics is None:
         from surrogates.physics import SweepPhysics
 

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from surrogates.checkpoint import Surrogate, save_checkpoint
-from surrogates.data import SplitFractions, iter_columns, iter_minibatches, load_split, encode
+from surrogates.data import encode, iter_columns, iter_minibatches, load_split, split_for
 from surrogates.data import split_statistics
 from surrogates.database import open_database
 from surrogates.features import block_slices
@@ -87,7 +87,7 @@ def train_surrogate(
         raise InputError(f"--epochs {cfg.epochs}: must be at least 1")
     db = open_database(db_dir)
     spec = build_spec(model_name, db)
-    fractions = SplitFractions(val=cfg.val_fraction, test=cfg.test_fraction)
+    fractions = split_for(db, cfg.val_fraction, cfg.test_fraction)
     input_norm, output_norm, counts = split_statistics(db, spec, fractions)
     device = pick_device()
 
@@ -175,6 +175,7 @@ def train_surrogate(
             config={
                 "surrogate": model_name,
                 "train": asdict(cfg),
+                "split": {"test_cut": fractions.test_cut, "val_cut": fractions.val_cut},
                 "database": {
                     "path": str(db.path),
                     "model": db.model,

@@ -41,7 +41,7 @@ def test_a_missing_column(capsys, tmp_path):
 def test_an_empty_split(capsys, tmp_path):
     db = write_elephant_db(tmp_path / "db", n_trunks=2)
     code, err = _run(capsys, "train", "--db", str(db), "--model", "elephant-forward", "--out", str(tmp_path / "c"))
-    assert "split is empty" in _one_line_error(code, err)
+    assert "empty" in _one_line_error(code, err)
 
 
 def test_a_database_of_another_schema_version(capsys, tmp_path):

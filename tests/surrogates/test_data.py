@@ -7,7 +7,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from surrogates.data import SplitFractions, iter_minibatches, load_split, split_statistics
+from surrogates.data import SampleSplit, iter_minibatches, load_split, split_for, split_statistics
 from surrogates.database import open_database
 from surrogates.models import build_spec
 from tiny_databases import write_human_db
@@ -22,7 +22,7 @@ def _table(db_dir):
 def test_every_row_of_a_sample_lands_in_one_split(human_db):
     db = open_database(human_db)
     spec = build_spec("human-forward", db)
-    fractions = SplitFractions()
+    fractions = SampleSplit()
     members = {}
     for split in ("train", "val", "test"):
         _, _, raw = load_split(db, spec, split, fractions)
@@ -40,7 +40,7 @@ def test_split_does_not_depend_on_shard_layout_or_row_order(tmp_path):
     a = write_human_db(tmp_path / "a", n_subjects=40, n_shards=1)
     b = write_human_db(tmp_path / "b", n_subjects=40, n_shards=7)
     spec = build_spec("human-forward", open_database(a))
-    fractions = SplitFractions()
+    fractions = SampleSplit()
     for split in ("train", "test"):
         ga = load_split(open_database(a), spec, split, fractions)[2]["_group"]
         gb = load_split(open_database(b), spec, split, fractions)[2]["_group"]
@@ -50,7 +50,7 @@ def test_split_does_not_depend_on_shard_layout_or_row_order(tmp_path):
 def test_streamed_statistics_equal_the_whole_table_statistics(human_db):
     db = open_database(human_db)
     spec = build_spec("human-forward", db)
-    fractions = SplitFractions()
+    fractions = SampleSplit()
     input_norm, output_norm, counts = split_statistics(db, spec, fractions)
     table = _table(human_db)
     ok = table[table.status == "ok"]
@@ -68,7 +68,7 @@ def test_streamed_statistics_equal_the_whole_table_statistics(human_db):
 def test_a_streamed_epoch_yields_every_training_row_once(human_db):
     db = open_database(human_db)
     spec = build_spec("human-forward", db)
-    fractions = SplitFractions()
+    fractions = SampleSplit()
     x_train = load_split(db, spec, "train", fractions)[0]
     batches = list(iter_minibatches(db, spec, fractions, np.random.default_rng(1), batch_size=16, buffer_rows=40))
     x_stream = np.concatenate([x for x, _ in batches])
@@ -83,7 +83,7 @@ def test_per_newton_encoding_makes_a_linear_response_force_independent(human_db)
     one subject is the same at 90, 100 and 120 N when no nonlinear effect is on."""
     db = open_database(human_db)
     spec = build_spec("human-forward", db)
-    _, y, raw = load_split(db, spec, "train", SplitFractions())
+    _, y, raw = load_split(db, spec, "train", SampleSplit())
     width = spec.outputs[0].width
     baseline = raw["effect_stiffness_softening"] == 0
     for sample in np.unique(raw["_group"][baseline])[:5]:
@@ -98,7 +98,7 @@ def test_failed_rows_are_skipped(human_db):
     db = open_database(human_db)
     spec = build_spec("human-forward", db)
     for split in ("train", "val", "test"):
-        _, y, _ = load_split(db, spec, split, SplitFractions())
+        _, y, _ = load_split(db, spec, split, SampleSplit())
         assert np.isfinite(y).all()
 
 
@@ -111,3 +111,12 @@ def test_specs_resolve_against_the_declared_roles(human_db, name):
     else:
         assert spec.zero_columns == ("effect_stiffness_softening",)  # a baseline calibrator
         assert {b.column for b in spec.outputs} == {"stiffness_scale", "mass_scale", "damping_ratio"}
+
+
+def test_a_small_database_still_gets_every_split(tmp_path):
+    db = open_database(write_human_db(tmp_path / "small", n_subjects=16))
+    spec = build_spec("human-forward", db)
+    split = split_for(db, val_fraction=0.15, test_fraction=0.15)
+    samples = {s: set(load_split(db, spec, s, split)[2]["_group"].tolist()) for s in ("train", "val", "test")}
+    assert len(samples["test"]) == 2 and len(samples["val"]) == 2  # round(0.15 * 16)
+    assert len(samples["train"]) == 12

@@ -11,7 +11,7 @@ import torch
 from datagen.errors import InputError
 from surrogates import train_surrogate
 from surrogates.checkpoint import load_surrogate
-from surrogates.data import SplitFractions, load_split
+from surrogates.data import SampleSplit, load_split
 from surrogates.database import open_database
 from surrogates.metrics import heldout_errors
 from surrogates.train import TrainConfig
@@ -41,7 +41,7 @@ def test_checkpoint_carries_its_contract_and_round_trips(human_forward_ckpt, hum
 
     surrogate = load_surrogate(human_forward_ckpt)
     db = open_database(human_db)
-    _, _, raw = load_split(db, surrogate.spec, "test", SplitFractions())
+    _, _, raw = load_split(db, surrogate.spec, "test", SampleSplit(**surrogate.config["split"]))
     again = heldout_errors(surrogate.spec.outputs, surrogate.predict(raw), raw)
     assert again["t8_series_rel_l2"] == pytest.approx(metrics["heldout"]["t8_series_rel_l2"], rel=1e-6)
 
@@ -56,11 +56,12 @@ def test_a_checkpoint_that_needs_pickle_is_refused(human_forward_ckpt, tmp_path)
         load_surrogate(bad)
 
 
-def _mean_predictor_errors(spec, db_dir):
+def _mean_predictor_errors(surrogate, db_dir):
     """Predict the training split's mean physical output for every held-out row."""
     db = open_database(db_dir)
-    _, _, train = load_split(db, spec, "train", SplitFractions())
-    _, _, test = load_split(db, spec, "test", SplitFractions())
+    spec, split = surrogate.spec, SampleSplit(**surrogate.config["split"])
+    _, _, train = load_split(db, spec, "train", split)
+    _, _, test = load_split(db, spec, "test", split)
     n = len(test["_group"])
     guess = {b.column: np.repeat(np.mean(train[b.column], axis=0, keepdims=True), n, axis=0)
              for b in spec.outputs}
@@ -70,7 +71,7 @@ def _mean_predictor_errors(spec, db_dir):
 def test_human_forward_beats_the_mean_predictor(human_forward_ckpt, human_db):
     surrogate = load_surrogate(human_forward_ckpt)
     learned = json.loads((human_forward_ckpt / "metrics.json").read_text())["heldout"]
-    baseline = _mean_predictor_errors(surrogate.spec, human_db)
+    baseline = _mean_predictor_errors(surrogate, human_db)
     for key in ("t8_series_rel_l2", "d0_rel", "wn_rel"):
         assert learned[key] < 0.3 * baseline[key], key
 
@@ -80,14 +81,14 @@ def test_elephant_forward_beats_the_mean_predictor_when_streamed(elephant_db, tm
     metrics = train_surrogate(elephant_db, "elephant-forward", tmp_path / "ef", epochs=60,
                               progress=False, config=TrainConfig(cache_limit_bytes=0))
     assert metrics["cached_in_memory"] is False
-    baseline = _mean_predictor_errors(load_surrogate(tmp_path / "ef").spec, elephant_db)
+    baseline = _mean_predictor_errors(load_surrogate(tmp_path / "ef"), elephant_db)
     for key in ("curvature_deg_per_m_rel", "segment_length_m_rel"):
         assert metrics["heldout"][key] < 0.5 * baseline[key], key
 
 
 def test_human_inverse_recovers_parameters_better_than_the_mean(human_db, tmp_path):
     metrics = train_surrogate(human_db, "human-inverse", tmp_path / "hi", epochs=150, progress=False)
-    baseline = _mean_predictor_errors(load_surrogate(tmp_path / "hi").spec, human_db)
+    baseline = _mean_predictor_errors(load_surrogate(tmp_path / "hi"), human_db)
     for key in ("stiffness_scale_rel", "mass_scale_rel", "damping_ratio_rel"):
         assert metrics["heldout"][key] < 0.5 * baseline[key], key
 
