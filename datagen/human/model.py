@@ -5,7 +5,9 @@ the structure and modes are built (and cached per anthropometry and stiffness sc
 use. :meth:`HumanTrunk.simulate` takes a force history at T8, directed anteriorly, of shape
 (n_t,) or (B, n_t), and returns a :class:`HumanResponse` with T8's anterior displacement (m)
 of the same shape and, on request, every node's translation. With no active effect it runs
-the exact IIR form of modal Newmark; with effects, the batched nonlinear modal Newmark.
+linear modal Newmark exactly, as an FFT convolution with the modes' cached discrete impulse
+responses (``datagen.human.convolution``); with effects, the batched nonlinear modal Newmark.
+Either way T8 also gets the quasi-static share of the truncated modes (static correction).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from datagen.effects.base import Effect
 from datagen.errors import InputError
 from datagen.human.anthropometry import Anthropometry
 from datagen.human.beam import DOF_PER_NODE
-from datagen.human.newmark import modal_newmark_filter
+from datagen.human.convolution import ModalKernels, convolve_modes, modal_kernels
 from datagen.human.nonlinear import modal_newmark_t8_nonlinear
 from datagen.human.parameters import TrunkParameters
 from datagen.human.structure import (
@@ -149,13 +151,29 @@ class HumanTrunk:
             if force.ndim == 1:
                 q, net = q[0], net[0]
         else:
-            q = modal_newmark_filter(modes.omega_rad_s, self.modal_damping_ratios, force, dt_s,
-                                     participation=phi_t8)
+            # Linear: exact modal Newmark as one FFT convolution with cached kernels.
+            kernels = self._kernels(dt_s, force.shape[-1])
             net = force
+            if keep_nodes:
+                q = convolve_modes(kernels, force) * phi_t8[:, None]
+                t8 = np.einsum("n,...nt->...t", phi_t8, q) + self.residual_flexibility * net
+            else:
+                t8 = convolve_modes(kernels, force, phi_t8**2) + self.residual_flexibility * net
+            nodes = self._node_translations(q, net) if keep_nodes else None
+            return HumanResponse(t_s=np.arange(force.shape[-1]) * dt_s, force_N=force,
+                                 t8_displacement_m=t8, node_displacement_m=nodes)
         t8 = np.einsum("n,...nt->...t", phi_t8, q) + self.residual_flexibility * net
         nodes = self._node_translations(q, net) if keep_nodes else None
         t = np.arange(force.shape[-1]) * dt_s
         return HumanResponse(t_s=t, force_N=force, t8_displacement_m=t8, node_displacement_m=nodes)
+
+    def _kernels(self, dt_s: float, n_t: int) -> ModalKernels:
+        cache = self.__dict__.setdefault("_kernel_cache", {})
+        key = (float(dt_s), int(n_t))
+        if key not in cache:
+            cache.clear()  # one force length at a time is the common case; keep memory flat
+            cache[key] = modal_kernels(self.modes.omega_rad_s, self.modal_damping_ratios, dt_s, n_t)
+        return cache[key]
 
     @cached_property
     def residual_flexibility(self) -> float:

@@ -58,3 +58,18 @@ def test_filter_form_equals_the_loop_to_round_off():
     loop = modal_newmark_loop(omega, zeta, np.broadcast_to(load[:, None, :], (3, 4, 1500)), 1e-3)
     fast = modal_newmark_filter(omega, zeta, load, 1e-3)
     assert np.max(np.abs(fast - loop)) <= 1e-9 * np.max(np.abs(loop))
+
+
+def test_fft_convolution_equals_the_filter_even_with_an_initial_force():
+    from datagen.human.convolution import convolve_modes, modal_kernels
+
+    rng = np.random.default_rng(2)
+    omega = np.array([12.0, 40.0, 150.0])
+    zeta = np.array([0.2, 0.1, 0.5])
+    load = 5.0 + rng.normal(size=(2, 900)).cumsum(axis=1)  # F[0] != 0 on purpose
+    kernels = modal_kernels(omega, zeta, 5e-4, 900)
+    reference = modal_newmark_filter(omega, zeta, load, 5e-4)
+    assert np.max(np.abs(convolve_modes(kernels, load) - reference)) <= 1e-9 * np.max(np.abs(reference))
+    weights = np.array([0.3, -1.0, 2.0])
+    weighted = np.einsum("n,bnt->bt", weights, reference)
+    assert np.max(np.abs(convolve_modes(kernels, load, weights) - weighted)) <= 1e-9 * np.max(np.abs(weighted))

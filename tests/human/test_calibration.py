@@ -28,8 +28,7 @@ def report():
 
 def test_shipped_csv_is_the_paper_table():
     table = load_table(SHIPPED_TABLE2)
-    assert [tuple(r) for r in table.itertuples(index=False)] == [tuple(map(type(0.0), r[1:])) and
-                                                                  (r[0], *map(float, r[1:])) for r in PAPER_TABLE2]
+    assert [tuple(r) for r in table.itertuples(index=False)] == [(r[0], *map(float, r[1:])) for r in PAPER_TABLE2]
 
 
 def test_only_p1_at_90_n_is_inconsistent_and_by_how_much():
