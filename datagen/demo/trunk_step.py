@@ -6,11 +6,11 @@ Contract: ``trunk_views_step(ctx)`` logs
   ``HumanTrunk.simulate`` (modal projection and Newmark) with every node's motion, nodes and
   elements coloured by group, with the calibrated parameters when the human validation step
   has run; the T8 displacement and the force go beside it as signals;
-- the elephant trunk (the default 50-node rod model) curling ventrally as the longitudinal
-  muscles' tension difference ramps up from base to tip, integrated by the batched rod
-  dynamics, rods coloured by active tension; the tip position goes beside it.
+- the elephant trunk (the default 50-node rod model) in a synthetic bend-and-extend reach of
+  the seed-001 kind (``datagen.elephant.synthetic``: a smooth muscle programme integrated by
+  the batched rod dynamics), rods coloured by active tension; the tip position beside it.
 
-Motions are recorded at ``RECORD_HZ`` so the recording stays small. The human motion is
+The human motion is recorded at ``RECORD_HZ`` so the recording stays small. The human motion is
 magnified so that the T8 excursion shows as ``HUMAN_SHOWN_EXCURSION_M`` (the factor is stored
 in ``human/trunk/info``).
 """
@@ -27,7 +27,6 @@ HUMAN_FORCE_N = 90.0  # the lowest load case of Table 2
 HUMAN_N_MODES = 24
 HUMAN_SHOWN_EXCURSION_M = 0.15
 ELEPHANT_DURATION_S = 2.0
-ELEPHANT_BEND_FORCE_N = 1500.0  # tip dF_L at the end of the ramp (ventral minus dorsal)
 
 
 def human_step_response(parameters=None, force_max_N: float = HUMAN_FORCE_N, duration_s: float = 2.0,
@@ -69,24 +68,23 @@ def _log_human(ctx: DemoContext) -> dict:
 
 
 def _log_elephant(ctx: DemoContext) -> dict:
-    from datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
+    from datagen.elephant.synthetic import generate_reaching_trials
     from datagen.elephant.trunk import ElephantTrunk
     from datagen.viz.elephant import log_elephant_trunk, log_tip_signals
 
     trunk = ElephantTrunk()
-    n_ctrl = int(round(ELEPHANT_DURATION_S * CONTROL_HZ)) + 1
-    ramp = np.clip(np.linspace(0.0, ELEPHANT_DURATION_S, n_ctrl) / (0.5 * ELEPHANT_DURATION_S), 0.0, 1.0)
-    along = np.linspace(0.3, 1.0, trunk.n_segments)  # bending grows towards the tip
-    forces = np.zeros((1, n_ctrl, trunk.n_segments, 3))
-    forces[0, :, :, 0] = -ELEPHANT_BEND_FORCE_N * ramp[:, None] * along[None, :]  # ventral > dorsal
-    forces[0, :, :, 1] = 0.6 * ELEPHANT_BEND_FORCE_N * ramp[:, None]  # co-contraction keeps both pulling
-    run = simulate_batch(trunk, forces, ELEPHANT_DURATION_S, record_hz=RECORD_HZ, progress=ctx.progress)
-    positions = run.positions_m[0]
-    log_elephant_trunk(ctx.stream, run.t_s, positions, trunk.rods, trunk.rod_family, run.active_tension_N[0])
-    log_tip_signals(ctx.stream, run.t_s, positions[:, -1, :])
+    # Two synthetic reaches of seed 001's kind (the generator alternates bend "B" and
+    # bend-and-extend "BE" programmes); the second is the bend-and-extend one.
+    _, truth = generate_reaching_trials(2, ctx.seed, trunk=trunk, duration_range_s=(ELEPHANT_DURATION_S,) * 2,
+                                        progress=ctx.progress)
+    k = 1
+    t_s, positions = truth.t_s[k], truth.positions_m[k]
+    tension = trunk.rod_tensions(truth.segment_forces_N[k])  # (n_t, R), muscles only pull
+    log_elephant_trunk(ctx.stream, t_s, positions, trunk.rods, trunk.rod_family, tension)
+    log_tip_signals(ctx.stream, t_s, positions[:, -1, :])
     tip_travel = float(np.linalg.norm(positions[-1, -1] - positions[0, -1]))
-    return {"n_nodes": int(trunk.n_nodes), "n_rods": int(len(trunk.rods)), "tip_travel_m": tip_travel,
-            "max_active_tension_N": float(run.active_tension_N.max())}
+    return {"movement": truth.intended_class[k], "n_nodes": int(trunk.n_nodes), "n_rods": int(len(trunk.rods)),
+            "tip_travel_m": tip_travel, "max_active_tension_N": float(tension.max())}
 
 
 def trunk_views_step(ctx: DemoContext) -> dict:
