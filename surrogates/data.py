@@ -100,7 +100,7 @@ def iter_columns(
         scanner = ds.Scanner.from_fragment(
             fragment,
             schema=db.schema,
-            columns=[*names, db.group_column],
+            columns=list(dict.fromkeys([*names, db.group_column])),
             filter=ds.field("status") == "ok",
             batch_size=batch_rows,
         )

@@ -25,6 +25,48 @@ from surrogates.features import Columns
 
 
 class PhysicsBackend(Protocol):
+    def simulate(self, columns: Columns) -> Columns:
+        """Rows' input columns → the same rows' output and series columns."""
+
+
+def _candidate_definitions(db: Database) -> list[Path]:
+    local = [db.path / name for name in ("definition.toml", "sweep.toml")]
+    import sweeps
+
+    shipped = sorted(Path(sweeps.__file__).parent.glob("**/*.toml"))
+    return [p for p in (*local, *shipped) if p.is_file()]
+
+
+def find_definition(db: Database) -> Path:
+    """The definition file whose bytes hash to the database's ``definition_sha256``."""
+    wanted = db.provenance.get("definition_sha256")
+    if not wanted:
+        raise InputError(f"--db {db.path}: provenance has no definition_sha256; cannot rerun the physics")
+    for path in _candidate_definitions(db):
+        if hashlib.sha256(path.read_bytes()).hexdigest() == wanted:
+            return path
+    name = db.provenance.get("definition_name", "?")
+    raise InputError(
+        f"--db {db.path}: the sweep definition {name!r} (sha256 {wanted[:12]}) is not beside the "
+        f"database nor among the shipped sweeps; cannot rerun the physics"
+    )
+
+
+class SweepPhysics:
+    """Rerun rows through the sweep adapter of the definition that made the database."""
+
+    def __init__(self, db: Database):
+        from sweeps.adapters import get_adapter
+        from sweeps.definition import load_definition
+
+        self.db = db
+        self.adapter = get_adapter(db.model)
+        self.definition = load_definition(find_definition(db), self.adapter)
+        self.conditions = tuple(self.adapter.conditions(self.definition))
+        condition_columns = {k for c in self.conditions for k in c}
+        # Sampled inputs are the declared inputs the conditions do not set.
+        self.sample_inputs = [n for n in db.inputs if n not in condition_columns]
+
     @property
     def columns_needed(self) -> tuple[str, ...]:
         """Database columns :meth:`simulate` reads: the keys and the sampled inputs."""
