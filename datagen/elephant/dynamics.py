@@ -26,7 +26,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from datagen.elephant.geometry import NODES_PER_SECTION
-from datagen.elephant.rods import accelerations, stable_time_step
+from datagen.elephant.kernel import BatchKernel
+from datagen.elephant.rods import stable_time_step
 from datagen.elephant.statics import static_equilibrium
 from datagen.elephant.trunk import ElephantTrunk
 from datagen.errors import InputError
@@ -121,8 +122,9 @@ def simulate_batch(
     rec_tension_idx = np.empty(n_rec, dtype=np.int64)
     rec_x[0], rec_v[0], rec_tension_idx[0] = x, v, 0
 
+    accelerations = BatchKernel(system, batch)
     active = ctrl_T[0]
-    acc = accelerations(system, x, v, active)
+    acc = accelerations(x, v, active)
     half = 0.5 * dt
     for step in tqdm(range(1, n_steps + 1), disable=not progress, desc="rod dynamics",
                      mininterval=0.5, leave=False):
@@ -135,11 +137,11 @@ def simulate_batch(
         # Velocity-dependent forces see the half-step velocity (explicit, lagging by dt/2):
         # an extrapolated full-step velocity would be more accurate but shrinks the stable
         # step of the stiff, damped radial rods well below the bound used here.
-        acc = accelerations(system, x, v, active)
+        acc = accelerations(x, v, active)
         v += half * acc
         next_ctrl = min(step // steps_per_control, n_ctrl - 1)
         if step % steps_per_control == 0 and next_ctrl != (step - 1) // steps_per_control:
-            acc = accelerations(system, x, v, ctrl_T[next_ctrl])
+            acc = accelerations(x, v, ctrl_T[next_ctrl])
         if step % steps_per_record == 0:
             r = step // steps_per_record
             rec_x[r], rec_v[r] = x, v
