@@ -137,7 +137,7 @@ def to_global(local: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     T = np.zeros((n, 12, 12))
     for block in range(4):
         T[:, 3 * block:3 * block + 3, 3 * block:3 * block + 3] = rotation
-    return np.einsum("eji,ejk,ekl->eil", T, local, T, optimize=True)
+    return np.swapaxes(T, 1, 2) @ local @ T
 
 
 def element_dofs(elements: np.ndarray) -> np.ndarray:

@@ -32,6 +32,9 @@ from datagen.human.tissues import element_sections, soft_mask
 
 ANTERIOR = 1  # uy: the y axis points from the spine towards the sternum
 RAYLEIGH_SECOND_ANCHOR = 5.0
+# Relative accuracy of the Lanczos eigenvalues: far below what any test or fit resolves, and
+# a third fewer iterations than machine precision.
+_EIGEN_TOLERANCE = 1e-10
 
 
 @dataclass(frozen=True)
@@ -115,17 +118,25 @@ def trunk_modes(anthropometry: Anthropometry, stiffness_scale: float, n_modes: i
     n_free = K.shape[0]
     if not 1 <= n_modes < n_free:
         raise ValueError(f"n_modes must lie in [1, {n_free - 1}]")
-    # A deterministic start vector keeps the Lanczos iteration (and so the data) reproducible.
+    # Solve the standard symmetric problem A y = ω² y with A = M^-1/2 K M^-1/2 (M is
+    # diagonal), and reuse one sparse LU of A for both the shift-invert Lanczos iteration and
+    # the static T8 deflection. A deterministic start vector keeps the data reproducible.
+    root_mass = np.sqrt(structure.mass_diagonal)
+    scaling = sp.diags(1.0 / root_mass)
+    A = (scaling @ K @ scaling).tocsc()
+    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+    inverse = spla.LinearOperator(A.shape, matvec=lu.solve, dtype=float)
     start = np.ones(n_free) / np.sqrt(n_free)
-    eigenvalues, shapes = spla.eigsh(K, k=n_modes, M=structure.mass(), sigma=0.0, which="LM", v0=start)
+    eigenvalues, vectors = spla.eigsh(A, k=n_modes, sigma=0.0, which="LM", OPinv=inverse, v0=start,
+                                      tol=_EIGEN_TOLERANCE)
     order = np.argsort(eigenvalues)
-    shapes = shapes[:, order]
+    shapes = vectors[:, order] / root_mass[:, None]
     # Mass-normalise explicitly and fix each shape's sign (T8 forward is positive).
     shapes /= np.sqrt(np.sum(shapes**2 * structure.mass_diagonal[:, None], axis=0))
     sign = np.where(shapes[structure.t8_dof] < 0, -1.0, 1.0)
     unit = np.zeros(n_free)
-    unit[structure.t8_dof] = 1.0
-    static_shape = spla.splu(K).solve(unit)
+    unit[structure.t8_dof] = 1.0 / root_mass[structure.t8_dof]
+    static_shape = lu.solve(unit) / root_mass
     return Modes(np.sqrt(eigenvalues[order]), shapes * sign, 1.0 / static_shape[structure.t8_dof], static_shape)
 
 

@@ -59,3 +59,39 @@ def test_diagnosis_recording_is_merged_into_the_demo_stream(tmp_path):
     close_recording(stream)
     merged = read_rrd(tmp_path / "demo.rrd")
     np.testing.assert_allclose(scalar_values(merged["/diagnosis/human/signals/channel_0/before"]), 2 * t)
+
+
+def test_trunk_views_recording_is_consistent_with_the_signals(tmp_path):
+    """The 3D frames read back from the .rrd agree with the T8 signal logged beside them."""
+    from datagen.demo.steps import DemoContext
+    from datagen.demo.trunk_step import HUMAN_SUBJECT, trunk_views_step
+    from datagen.human import SUBJECTS
+    from datagen.human.structure import trunk_structure
+    from datagen.viz.readback import read_rrd, scalar_values
+    from datagen.viz.recording import close_recording, open_recording
+
+    stream, _ = open_recording("trunklab_test", tmp_path / "views.rrd")
+    ctx = DemoContext(out_dir=tmp_path, quick=True, seed=0, stream=stream, progress=False)
+    summary = trunk_views_step(ctx)
+    close_recording(stream)
+    entities = read_rrd(tmp_path / "views.rrd")
+
+    topology = trunk_structure(SUBJECTS[HUMAN_SUBJECT]).topology
+    frames = np.array(entities["/human/trunk/nodes"].rows["Points3D:positions"], dtype=float)
+    frame_t = np.array([t.total_seconds() for t in entities["/human/trunk/nodes"].rows["t"]])
+    scale = entities["/human/trunk/info"].static["displacement_scale"][0]
+    shown_mm = 1000.0 * (frames[:, topology.t8_node, 1] - topology.node_positions_m[topology.t8_node, 1]) / scale
+    signal = entities["/human/signals/t8_displacement_mm"]
+    signal_t = np.array([t.total_seconds() for t in signal.rows["t"]])
+    np.testing.assert_allclose(shown_mm, np.interp(frame_t, signal_t, scalar_values(signal)), atol=1e-3)
+    assert len(frame_t) == 201  # 2 s at the 100 Hz recording rate
+    assert summary["human"]["n_elements"] == 335  # the paper's element count
+
+    # Rod colours share one force scale, topped by the largest active tension of the reach.
+    tension_max = entities["/elephant/trunk/info"].static["force_color_max_N"][0]
+    assert tension_max == pytest.approx(summary["elephant"]["max_active_tension_N"])
+    n_rods = sum(len(entities[f"/elephant/trunk/rods/{f}"].rows["LineStrips3D:strips"][0])
+                 for f in ("longitudinal", "radial", "connective"))
+    assert n_rods == summary["elephant"]["n_rods"]
+    tip = scalar_values(entities["/elephant/signals/tip_z_m"])
+    assert tip[0] == pytest.approx(-1.85, abs=0.1)  # a 1.85 m trunk hanging from its base

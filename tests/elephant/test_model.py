@@ -51,3 +51,14 @@ def test_region_moduli_and_callable():
     assert np.all(e[arc < 1 / 3] == 2e6) and np.all(e[arc > 2 / 3] == 5e5)
     lin = ElephantTrunk(youngs_modulus_Pa=lambda s: 1e6 * (1 - 0.5 * s / 1.85))
     assert lin.rod_youngs_modulus_Pa == pytest.approx(1e6 * (1 - 0.5 * arc))
+
+
+def test_cli_model_info(capsys):
+    import json
+
+    from datagen.cli import main
+
+    assert main(["model", "info", "elephant", "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["n_nodes"] == 50 and payload["n_dof"] == 150
+    assert sum(payload["n_rods"].values()) == payload["n_rods_total"] == 189

@@ -1,0 +1,133 @@
+"""The real adapters against physics the adapters must not break: superposition of the
+linear human model, the static limit of a step, BMI, the elephant's mirror symmetry and
+stiffness scaling, and batched rows equal to rows run alone."""
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from datagen.io import read_table
+from sweeps.adapters import get_adapter
+from sweeps.definition import load_definition
+from sweeps.plan import shard_tasks
+from sweeps.runner import run_sweep
+
+HUMAN = """
+[sweep]
+model = "human"
+n_samples = 2
+seed = 5
+[base]
+subject = "P1"
+calibrated = false
+[parameters.height_cm]
+dist = "uniform"
+lo = 160.0
+hi = 190.0
+[parameters.bmi_kg_per_m2]
+dist = "uniform"
+lo = 19.0
+hi = 28.0
+[parameters.damping_ratio]
+dist = "uniform"
+lo = 0.2
+hi = 0.3
+[task]
+force_levels_N = [60.0, 120.0]
+duration_s = 6.0
+"""
+
+ELEPHANT = """
+[sweep]
+model = "elephant"
+n_samples = 2
+seed = 1
+[parameters.bend_force_base_N]
+dist = "choice"
+values = [{bend}]
+[parameters.bend_force_tip_N]
+dist = "choice"
+values = [{bend}]
+[parameters.shortening_force_N]
+dist = "fixed"
+value = 300.0
+[parameters.reach_duration_s]
+dist = "fixed"
+value = 0.3
+[task]
+duration_s = 0.6
+record_hz = 50.0
+[[task.stiffness_cases]]
+name = "soft"
+youngs_modulus_Pa = 1.0e6
+[[task.stiffness_cases]]
+name = "stiff"
+youngs_modulus_Pa = 2.0e6
+"""
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+@pytest.fixture(scope="module")
+def human_rows(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("human")
+    db = run_sweep(write(tmp, "h.toml", HUMAN), tmp / "db", workers=2, progress=False)
+    return read_table(db).to_pandas()
+
+
+def test_human_rows_obey_superposition_and_the_static_limit(human_rows):
+    df = human_rows
+    assert len(df) == 4 and (df.status == "ok").all()
+    np.testing.assert_allclose(df.mass_kg, df.bmi_kg_per_m2 * (df.height_cm / 100) ** 2)
+    for _, pair in df.groupby("sample_id"):
+        low, high = pair.sort_values("force_max_N").itertuples()
+        # a linear model: doubling the force doubles the response, the frequency is unchanged
+        np.testing.assert_allclose(high.t8_displacement_mm, 2 * low.t8_displacement_mm, rtol=1e-5,
+                                   atol=1e-6)
+        assert high.wn_Hz == pytest.approx(low.wn_Hz, rel=1e-6)
+        # after 6 s (about 20 decay times) the damped step has settled at F / k_static
+        settled = np.mean(high.t8_displacement_mm[-200:])
+        assert settled == pytest.approx(1e3 * high.force_max_N / high.static_stiffness_N_per_m,
+                                        rel=0.01)
+        assert len(high.t8_displacement_mm) == 12000  # 6 s at 2 kHz
+        assert high.damping_ratio_identified == pytest.approx(high.damping_ratio, abs=0.05)
+
+
+@pytest.fixture(scope="module")
+def elephant_rows(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("elephant")
+    db = run_sweep(write(tmp, "e.toml", ELEPHANT.format(bend="-400.0, 400.0")), tmp / "db",
+                   progress=False)
+    return read_table(db).to_pandas().sort_values(["condition_id", "bend_force_base_N"])
+
+
+def test_elephant_mirror_symmetry_and_stiffness_scaling(elephant_rows):
+    df = elephant_rows
+    assert (df.status == "ok").all() and len(df) == 4
+    soft = df[df.stiffness_case == "soft"]
+    stiff = df[df.stiffness_case == "stiff"]
+    for case in (soft, stiff):
+        minus, plus = case.itertuples()
+        # swapping dorsal and ventral forces mirrors the trunk in x
+        assert minus.tip_final_x_m == pytest.approx(-plus.tip_final_x_m, abs=1e-9)
+        np.testing.assert_allclose(minus.curvature_deg_per_m, plus.curvature_deg_per_m, rtol=1e-4)
+        assert abs(plus.tip_final_x_m) > 0.01
+    # small bending: curvature ~ M / (E I), so doubling E about halves it
+    ratio = np.asarray(stiff.iloc[1].curvature_deg_per_m) / np.asarray(soft.iloc[1].curvature_deg_per_m)
+    assert np.all((ratio > 0.4) & (ratio < 0.6))
+    np.testing.assert_allclose(stiff.iloc[0].youngs_modulus_segment_Pa, 2.0e6)
+
+
+def test_elephant_batched_rows_equal_rows_run_alone(tmp_path):
+    definition = load_definition(write(tmp_path, "e.toml", ELEPHANT.format(bend="-400.0, 400.0")))
+    adapter = get_adapter("elephant")
+    task = shard_tasks(definition, adapter)[0]
+    together = adapter.run_shard(definition, task.samples, task.conditions[:1])
+    alone = [adapter.run_shard(definition, [s], task.conditions[:1])[0] for s in task.samples]
+    for a, b in zip(together, alone):
+        np.testing.assert_allclose(a["tip_x_m"], b["tip_x_m"], rtol=1e-9, atol=1e-12)
