@@ -55,10 +55,10 @@ def connect(address: str, timeout_s: float = 10.0):
         raise InputError(f"--scheduler {address}: cannot connect ({exc})") from None
 
 
-def iter_dask(tasks: list[ShardTask], address: str) -> Iterator[tuple[int, pa.Table]]:
+def iter_dask(tasks: list[ShardTask], client) -> Iterator[tuple[int, pa.Table]]:
+    """Shards on the cluster of ``client`` (from :func:`connect`); closes the client."""
     from distributed import as_completed as dask_completed
 
-    client = connect(address)
     try:
         keys = [f"trunklab-shard-{t.definition.sha256[:12]}-{t.index:05d}" for t in tasks]
         futures = client.map(compute_shard, tasks, key=keys, pure=False)

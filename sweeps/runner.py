@@ -27,7 +27,7 @@ from datagen.io.shards import (
 from sweeps.adapters import Adapter, get_adapter
 from sweeps.definition import Definition, load_definition
 from sweeps.distributions import describe
-from sweeps.execution import iter_dask, iter_pool, iter_serial
+from sweeps.execution import connect, iter_dask, iter_pool, iter_serial
 from sweeps.plan import rows_per_shard, shard_tasks
 
 
@@ -100,14 +100,15 @@ def run_sweep(
     out = Path(out_dir)
     manifest = manifest_of(definition, tasks)
     check_out_dir(out, manifest, resume)
+    client = connect(scheduler) if scheduler else None  # a bad address fails before any write
 
     out.mkdir(parents=True, exist_ok=True)
     remove_temporaries(out)
     write_manifest(out, manifest)
     done = complete_shards(out, rows_per_shard(tasks))
     todo = [t for t in tasks if t.index not in done]
-    if scheduler:
-        results = iter_dask(todo, scheduler)
+    if client is not None:
+        results = iter_dask(todo, client)
     elif workers > 1 and len(todo) > 1:
         results = iter_pool(todo, min(workers, len(todo)))
     else:
