@@ -32,8 +32,13 @@ THROUGHPUT_KEYS = ("sweep_throughput", "throughput")
 SPEEDUP_FIELDS = ("speedup", "ratio", "value", "factor")
 
 # Where a package bench that does not use the headline key reports the same measurement:
-# ratio key -> (module, section of its result, speed-up field, accuracy fields, detail fields).
+# ratio key -> (module, section of its result or None for the top level, speed-up field,
+# accuracy fields, detail fields).
 ALIASES = {
+    "modal_vs_full_newmark": ("datagen.human.bench", None, "speedup_modal_vs_full",
+                              ("modal_vs_full_rel_rms_error", "modal_vs_full_rel_max_error"),
+                              ("speedup_modal_cold_vs_full", "modal_response_2s_ms", "modal_response_2s_cold_ms",
+                               "full_space_2s_ms", "n_dof", "repeats")),
     "batched_rod_vs_solve_ivp": ("datagen.elephant.bench", "forward", "speedup_batch_large_vs_solve_ivp",
                                  ("tip_max_gap_vs_solve_ivp_m",),
                                  ("speedup_batch1_vs_solve_ivp", "batch_size_large", "duration_s", "dt_s",
@@ -145,12 +150,13 @@ def _ratio(key: str, packages: dict) -> dict:
     if key in ALIASES:
         module, section, speed_field, accuracy_fields, detail_fields = ALIASES[key]
         package = packages.get(module, {})
-        part = package.get("result", {}).get(section) if package.get("status") == "ok" else None
+        result = package.get("result", {}) if package.get("status") == "ok" else {}
+        part = result if section is None else result.get(section)
         if isinstance(part, dict) and isinstance(part.get(speed_field), (int, float)):
             accuracy = {f: part[f] for f in accuracy_fields if f in part} or None
             return {"speedup": float(part[speed_field]), "accuracy": accuracy,
                     **{f: part[f] for f in detail_fields if f in part},
-                    "source": f"{module}: {section}.{speed_field}"}
+                    "source": f"{module}: {section + '.' if section else ''}{speed_field}"}
     return {"speedup": None, "accuracy": None, "status": "missing"}
 
 

@@ -1,7 +1,8 @@
 """Demo step: plant a hidden effect in synthetic measurements, diagnose them blind.
 
 Contract: ``diagnosis_step(model)`` returns a step that writes synthetic measurements of
-``model`` with the effect of ``HIDDEN[model]`` (realistic noise, the demo's seed) to
+``model`` with the effect of ``HIDDEN[model]`` (realistic noise, the demo's seed; for the
+human model the protocol of ``HUMAN_PROTOCOL``) to
 ``DIR/diagnosis/<model>/measurements.csv`` (the truth goes to a separate ``.truth.json``),
 runs the diagnosis on the measurement file alone into the same folder, and reports the
 relative RMS error before and after the found effect, with whether the planted effect was
@@ -21,6 +22,20 @@ from datagen.demo.steps import DemoContext
 
 # Strengths well inside each effect's documented range, strong enough to be material.
 HIDDEN = {"human": "stiffness_softening=0.4", "elephant": "stiffness_gradient=0.5"}
+# The human protocol of the synthetic measurements. The shipped one copies seed 000 (five
+# force levels, 2 kHz for 2 s); the demo samples slower (the trunk's modes of interest lie
+# below 20 Hz, so 250-500 Hz resolves them) and, with --quick, keeps three levels, which
+# still leaves one level held out between two fitted ones.
+HUMAN_PROTOCOL = {"quick": {"force_levels_N": (60.0, 100.0, 140.0), "sample_rate_hz": 250.0},
+                  "full": {"force_levels_N": (60.0, 80.0, 100.0, 120.0, 140.0), "sample_rate_hz": 500.0}}
+
+
+def _synth_options(model: str, quick: bool) -> dict:
+    if model != "human":
+        return {}
+    from datagen.measurements.synth_human import HumanProtocol
+
+    return {"protocol": HumanProtocol(**HUMAN_PROTOCOL["quick" if quick else "full"])}
 
 
 def _error_png(path: Path, model: str, before: float, after: float | None, effect: str | None) -> Path:
@@ -60,7 +75,8 @@ def diagnosis_step(model: str):
         from datagen.measurements.synthesize import synthesize, truth_path
 
         folder = ctx.out_dir / "diagnosis" / model
-        measurements = synthesize(model, HIDDEN[model], None, ctx.seed, folder / "measurements.csv")
+        measurements = synthesize(model, HIDDEN[model], None, ctx.seed, folder / "measurements.csv",
+                                  **_synth_options(model, ctx.quick))
         truth = json.loads(truth_path(measurements).read_text())
         report = diagnose(model, measurements, folder, progress=ctx.progress)
         with_effect = report.get("with_effect") or {}
