@@ -36,6 +36,9 @@ class DiagnosisModel(Protocol):
     ) -> np.ndarray:
         """Model predictions of ``data(units)``, shape (B, n)."""
 
+    def predict_many(self, units: list[int], requests: list[tuple]) -> list[np.ndarray]:
+        """``predict`` for several ``(effect, base_x, strengths)`` requests, batched if it can."""
+
     def localise(self, units: list[int], residual: np.ndarray) -> dict:
         """Residual summaries by unit / level / segment / time, with trends."""
 

@@ -97,12 +97,19 @@ def fit(problem: FitProblem, max_nfev: int = 30, xtol: float = 1e-6) -> FitResul
             count[0] += 1
         return cache[key]
 
+    # A trial step into a region where the model blows up (a softening spring past its
+    # turning point, say) must read as a bad step, not stop the fit: non-finite predictions
+    # get a residual far worse than predicting zero everywhere.
+    penalty = 10.0 * (np.abs(problem.data).max() + problem.sigma) / problem.sigma
+
     def residual(x):
-        return (predict_one(x) - problem.data) / problem.sigma
+        r = (predict_one(x) - problem.data) / problem.sigma
+        return np.where(np.isfinite(r), r, penalty)
 
     def jac(x):
         count[0] += x.size
-        return jacobian_fd(problem, np.asarray(x, float), predict_one(x)) / problem.sigma
+        J = jacobian_fd(problem, np.asarray(x, float), predict_one(x)) / problem.sigma
+        return np.where(np.isfinite(J), J, 0.0)
 
     x0 = np.clip(problem.x0, problem.lower, problem.upper)
     solution = least_squares(

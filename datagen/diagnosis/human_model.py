@@ -2,7 +2,8 @@
 
 Baseline parameters are those calibration adjusts (``stiffness_scale``, ``mass_scale``,
 ``damping_ratio`` of :class:`datagen.human.parameters.TrunkParameters`); candidates are the
-registered human effects. Every trial of the subject is simulated in one batched call with
+registered human effects. Every trial of the subject, under every parameter set a step of
+the fit needs, is simulated in one batched call (:mod:`datagen.diagnosis.human_batch`) with
 its own measured ``force_N`` as input (trials of unequal length are padded with their last
 force value: the model is causal, so truncating the padded response is exact). Held-out
 units are whole force levels: with trials sorted by force, every second one from the
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from datagen.diagnosis.human_batch import simulate_groups
 from datagen.diagnosis.human_localise import localise_human
 from datagen.diagnosis.metrics import noise_sd_from_differences
 from datagen.effects import effect_names, make_effect
@@ -23,14 +25,6 @@ from datagen.measurements.human_series import HumanSeries
 STIFFNESS_RANGE = (0.05, 20.0)
 MASS_RANGE = (0.05, 20.0)
 DAMPING_RANGE = (0.01, 0.9)
-
-
-def _trunk(anthropometry, x, effects):
-    from datagen.human import HumanTrunk, TrunkParameters
-
-    params = TrunkParameters(stiffness_scale=float(x[0]), mass_scale=float(x[1]),
-                             damping_ratio=float(x[2]))
-    return HumanTrunk(anthropometry, params, effects=tuple(effects))
 
 
 class HumanDiagnosisModel:
@@ -82,14 +76,24 @@ class HumanDiagnosisModel:
 
     def predict(self, units, base_x, effect, strengths):
         base_x = np.atleast_2d(base_x)
-        out = []
-        for x, theta in zip(base_x, np.broadcast_to(strengths, (len(base_x),))):
-            effects = () if effect is None or theta == 0.0 else (make_effect(effect, float(theta)),)
-            response = _trunk(self.anthropometry, x, effects).simulate(self.forces[units], self.dt_s)
-            disp = np.asarray(response.t8_displacement_m).reshape(len(units), -1)
-            out.append(np.concatenate([disp[k, : self.trials[i].n_samples]
-                                       for k, i in enumerate(units)]))
-        return np.stack(out)
+        strengths = np.broadcast_to(np.asarray(strengths, float), (len(base_x),))
+        return self.predict_many(units, [(effect, base_x, strengths)])[0]
+
+    def predict_many(self, units, requests):
+        """One batched model pass for several (effect, base rows (B, 3), strengths (B,))."""
+        X, classes, strengths, sizes = [], [], [], []
+        for effect, base_x, theta in requests:
+            cls = None if effect is None else type(make_effect(effect, 0.0))
+            X.append(np.atleast_2d(base_x))
+            classes += [cls] * len(X[-1])
+            strengths.append(np.broadcast_to(np.asarray(theta, float), (len(X[-1]),)))
+            sizes.append(len(X[-1]))
+        with np.errstate(all="ignore"):
+            disp = simulate_groups(self.anthropometry, np.vstack(X), classes,
+                                   np.concatenate(strengths), self.forces[units], self.dt_s)
+        flat = np.concatenate([disp[:, k, : self.trials[i].n_samples] for k, i in enumerate(units)],
+                              axis=1)
+        return np.split(flat, np.cumsum(sizes)[:-1])
 
     def localise(self, units, residual):
         return localise_human([self.trials[i] for i in units], residual, self.sigma)
@@ -123,18 +127,31 @@ class HumanDiagnosisModel:
         measured = self.data(units)
         # Static compliance: least-squares gain between nominal and measured responses.
         gain = float(nominal @ measured / max(nominal @ nominal, 1e-300))
-        stiffness = np.clip(1.0 / max(gain, 1e-3), *STIFFNESS_RANGE)
-        f_nom, f_meas = _dominant_frequency(nominal, self.dt_s), _dominant_frequency(measured, self.dt_s)
+        stiffness = float(np.clip(1.0 / max(gain, 1e-3), *STIFFNESS_RANGE))
+        # Frequency from the largest trial alone (concatenated records would add edges).
+        last = self.trials[-1]
+        f_nom = _dominant_frequency(nominal[-last.n_samples:], self.dt_s)
+        f_meas = _dominant_frequency(last.displacement_m, self.dt_s)
         mass = stiffness * (f_nom / f_meas) ** 2 if f_nom > 0 and f_meas > 0 else stiffness
-        return np.array([stiffness, np.clip(mass, *MASS_RANGE), x[2]])
+        return np.array([stiffness, float(np.clip(mass, *MASS_RANGE)), x[2]])
 
 
 def _dominant_frequency(signal: np.ndarray, dt_s: float) -> float:
-    """Peak of the spectrum of the detrended signal's derivative (emphasises the ringing)."""
+    """Peak of the velocity spectrum in 0.5-20 Hz, refined by parabolic interpolation.
+
+    The velocity weights the ringing over the static offset; zero padding to 16x the record
+    and the parabola through the peak bin resolve the frequency far below 1 / duration.
+    """
     velocity = np.diff(signal)
-    spectrum = np.abs(np.fft.rfft(velocity * np.hanning(velocity.size)))
-    freqs = np.fft.rfftfreq(velocity.size, dt_s)
-    band = (freqs > 0.5) & (freqs < 20.0)
-    if not band.any():
+    n_fft = 16 * velocity.size
+    spectrum = np.abs(np.fft.rfft(velocity * np.hanning(velocity.size), n=n_fft))
+    freqs = np.fft.rfftfreq(n_fft, dt_s)
+    band = np.flatnonzero((freqs > 0.5) & (freqs < 20.0))
+    if band.size < 3:
         return 0.0
-    return float(freqs[band][np.argmax(spectrum[band])])
+    k = band[np.argmax(spectrum[band])]
+    if 0 < k < spectrum.size - 1:
+        a, b, c = np.log(spectrum[k - 1:k + 2] + 1e-300)
+        shift = 0.5 * (a - c) / (a - 2 * b + c) if a - 2 * b + c != 0 else 0.0
+        return float(freqs[k] + shift * (freqs[1] - freqs[0]))
+    return float(freqs[k])

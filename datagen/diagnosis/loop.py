@@ -14,15 +14,25 @@ writer plots (under the key ``"_curves"``, which the writer strips).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from tqdm import tqdm
 
 from datagen.diagnosis.adapter import DiagnosisModel
 from datagen.diagnosis.decide import MATERIALITY, decide
 from datagen.diagnosis.fitting import FitProblem, evaluate, fit
+from datagen.diagnosis.lockstep import fit_lockstep
 from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
 from datagen.diagnosis.screen import score_test
+from datagen.diagnosis.threads import single_thread_blas
 from datagen.effects import make_effect
+
+
+@dataclass(frozen=True)
+class _Held:
+    residual: np.ndarray
+    prediction: np.ndarray
 
 
 def _problem(adapter: DiagnosisModel, units, effect: str | None, x0=None) -> FitProblem:
@@ -57,8 +67,13 @@ def _errors(adapter, result, units) -> dict:
 
 
 def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = True) -> dict:
+    with single_thread_blas():
+        return _run_loop(adapter, add, progress)
+
+
+def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     fit_units, held_units = adapter.split()
-    steps = tqdm(total=3 + 2 * len(adapter.candidates), desc=f"diagnose {adapter.model}",
+    steps = tqdm(total=2 + 2 * len(adapter.candidates) + (add is not None), desc=f"diagnose {adapter.model}",
                  disable=not progress, leave=False)
     base = fit(_problem(adapter, fit_units, None))
     base_held = evaluate(_problem(adapter, held_units, None), base.x)
@@ -77,33 +92,46 @@ def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = T
     }
     steps.update(1)
 
-    # Screen: sensitivity columns at strength 0, one batched call per candidate.
+    # Screen: sensitivity columns at strength 0, all candidates in one batched call.
+    classes = {name: type(make_effect(name, 0.0)) for name in adapter.candidates}
+    if add is not None:
+        classes.setdefault(add, type(make_effect(add, 0.0)))
+    fd = {name: 0.05 * cls.typical for name, cls in classes.items()}
+    shifted = adapter.predict_many(fit_units, [(name, base.x[None, :], np.array([fd[name]]))
+                                               for name in adapter.candidates])
     screens = {}
-    for name in adapter.candidates:
-        cls = type(make_effect(name, 0.0))
-        h = 0.05 * cls.typical
-        y_h = adapter.predict(fit_units, base.x[None, :], name, np.array([h]))[0]
-        column = (y_h - base.prediction) / h
+    for name, y_h in zip(adapter.candidates, shifted):
+        column = (y_h[0] - base.prediction) / fd[name]
         screens[name] = score_test(name, base.residual / adapter.sigma, column / adapter.sigma,
-                                   base.jacobian / adapter.sigma, cls.allowed)
-        steps.update(1)
+                                   base.jacobian / adapter.sigma, classes[name].allowed)
+    steps.update(len(adapter.candidates))
 
+    # Refit every candidate (and the --add effect) jointly with the baseline, in lockstep.
+    names = list(classes)
+    problems = []
+    for name in names:
+        lo, hi = classes[name].allowed
+        typical = classes[name].typical
+        start = screens[name].strength_step if name in screens else typical
+        theta0 = float(np.clip(start, lo + 1e-3 * typical, min(hi, typical)))
+        problems.append(_problem(adapter, fit_units, name, np.append(base.x, theta0)))
+    p = len(adapter.base_names)
+
+    def predict_all(batches):
+        return adapter.predict_many(fit_units, [(names[k], X[:, :p], X[:, p]) for k, X in batches])
+
+    fitted = fit_lockstep(problems, predict_all)
+    held_predictions = adapter.predict_many(
+        held_units, [(name, r.x[None, :p], r.x[p:]) for name, r in zip(names, fitted)])
+    held_data = adapter.data(held_units)
     refits = {}
-    to_refit = list(adapter.candidates)
-    if add is not None and add not in to_refit:
-        to_refit.append(add)
-    for name in to_refit:
-        cls = type(make_effect(name, 0.0))
-        lo, hi = cls.allowed
-        theta0 = float(np.clip(screens[name].strength_step if name in screens else cls.typical,
-                               lo + 1e-3 * cls.typical, min(hi, 10 * cls.typical)))
-        result = fit(_problem(adapter, fit_units, name, np.append(base.x, theta0)))
-        held = evaluate(_problem(adapter, held_units, name), result.x)
+    for name, result, y_held in zip(names, fitted, held_predictions):
+        held = _Held(held_data - y_held[0], y_held[0])
         strength, ci = result.value(name), result.ci95(name)
-        heldout = relative_rms(held.residual, adapter.data(held_units))
-        decision = decide(baseline["heldout_error"], heldout, strength, ci, cls.allowed)
+        heldout = relative_rms(held.residual, held_data)
+        decision = decide(baseline["heldout_error"], heldout, strength, ci, classes[name].allowed)
         refits[name] = (result, held, decision)
-        steps.update(1)
+    steps.update(len(names))
     steps.close()
 
     ranking = []

@@ -50,13 +50,18 @@ def synthesize_human(
     seed: int,
     subject: str = "P1",
     protocol: HumanProtocol = HumanProtocol(),
+    params=None,
 ) -> tuple[pd.DataFrame, dict]:
-    """(measurement table in the DESIGN.md schema, truth dict)."""
+    """(measurement table in the DESIGN.md schema, truth dict).
+
+    ``params``: the true :class:`~datagen.human.parameters.TrunkParameters`; by default the
+    subject's calibration to Table 2.
+    """
     from datagen.human import SUBJECTS, HumanTrunk, calibrated_parameters
 
     rng = np.random.default_rng(seed)
     anthropometry = SUBJECTS[subject]
-    params = calibrated_parameters(subject)
+    params = calibrated_parameters(subject) if params is None else params
     trunk = HumanTrunk(anthropometry, params, effects=() if hidden is None else (hidden,))
     forces = []
     for level in protocol.force_levels_N:

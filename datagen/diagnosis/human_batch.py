@@ -1,0 +1,163 @@
+"""T8 responses of the human model for many parameter sets in one batched Newmark pass.
+
+A diagnosis needs the response of the same trials under many parameter vectors at once (a
+finite-difference Jacobian, several candidate effects refitted in lockstep). The human
+model's own ``HumanTrunk.simulate`` batches over force records for one parameter set; this
+module batches over (parameter set x trial) rows. Each row has its own modes (from the
+model's Ritz family of stiffness scales, ``datagen.human.reduced.ritz_modes``, whose
+frequencies and T8 shapes match the exact modes to ~1e-6), Rayleigh damping anchored on its
+dominant mode, and optionally one human effect at its own strength.
+
+The recursion is the model's: average-acceleration modal Newmark with the effect's T8 force
+solved by a scalar Newton iteration per step (``datagen.human.nonlinear``), written here
+row-wise. With no effect it uses the model's exact IIR filter. A test holds both paths to
+``HumanTrunk.simulate``.
+
+Effects are evaluated once per class per Newton iteration for all its rows, by giving one
+effect instance an array of strengths and its context an array of stiffnesses; an effect
+whose ``t8_force`` does not broadcast falls back to one call per row.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from datagen.human.newmark import modal_newmark_filter
+from datagen.human.reduced import ritz_modes
+from datagen.human.structure import dominant_mode, modal_damping_ratios, rayleigh_damping
+
+N_MODES = 20  # HumanTrunk's default
+_NEWTON_TOLERANCE_M = 1e-13
+_NEWTON_MAX_ITERATIONS = 30
+
+
+@lru_cache(maxsize=512)
+def _modes_at(anthropometry, stiffness_scale: float):
+    return ritz_modes(anthropometry, stiffness_scale, N_MODES)
+
+
+def modal_rows(anthropometry, x) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+    """(omega (m,), modal damping ratios (m,), T8 shapes (m,), static T8 stiffness N/m,
+    residual T8 flexibility m/N of the truncated modes, applied quasi-statically)."""
+    stiffness_scale, mass_scale, damping_ratio = (float(v) for v in x)
+    modes = _modes_at(anthropometry, stiffness_scale).scaled(mass_scale)
+    alpha, beta = rayleigh_damping(damping_ratio, float(modes.omega_rad_s[dominant_mode(modes, 0)]))
+    zeta = modal_damping_ratios(alpha, beta, modes.omega_rad_s)
+    return (modes.omega_rad_s, zeta, modes.shapes[0], float(modes.static_t8_stiffness_N_per_m),
+            float(modes.residual_t8_flexibility(0)))
+
+
+def simulate_groups(anthropometry, X, effects, strengths, forces, dt_s) -> np.ndarray:
+    """T8 displacement (G, T, n_t) of T force records under G (parameters, effect) groups.
+
+    ``X`` (G, 3) rows of (stiffness_scale, mass_scale, damping_ratio); ``effects`` G effect
+    classes or None; ``strengths`` (G,); ``forces`` (T, n_t) in N.
+    """
+    X = np.atleast_2d(np.asarray(X, float))
+    forces = np.atleast_2d(np.asarray(forces, float))
+    G, (T, n_t) = len(X), forces.shape
+    rows = [modal_rows(anthropometry, x) for x in X]
+    active = [g for g in range(G) if effects[g] is not None and strengths[g] != 0.0]
+    out = np.zeros((G, T, n_t))
+    for g in range(G):
+        if g not in active:
+            omega, zeta, phi, _, flexibility = rows[g]
+            q = modal_newmark_filter(omega, zeta, forces, dt_s, participation=phi)
+            out[g] = np.einsum("n,tnk->tk", phi, q) + flexibility * forces
+    if active:
+        out[active] = _nonlinear(rows, active, effects, strengths, forces, dt_s).reshape(
+            len(active), T, n_t)
+    return out
+
+
+def _nonlinear(rows, active, effects, strengths, forces, dt_s) -> np.ndarray:
+    T, n_t = forces.shape
+    rep = lambda a: np.repeat(np.stack([a[g] for g in active]), T, axis=0)  # noqa: E731
+    omega = rep([r[0] for r in rows])
+    c = 2.0 * rep([r[1] for r in rows]) * omega
+    phi = rep([r[2] for r in rows])
+    stiffness = np.repeat([rows[g][3] for g in active], T)
+    flexibility = np.repeat([rows[g][4] for g in active], T)
+    strength = np.repeat([float(strengths[g]) for g in active], T)
+    classes = np.repeat(np.array([effects[g] for g in active], dtype=object), T)
+    force = np.tile(forces, (len(active), 1))
+    t8_force = _batched_t8_force(classes, strength, stiffness)
+
+    h = dt_s
+    k_eff = omega**2 + 2.0 * c / h + 4.0 / h**2
+    gain = np.sum(phi * phi / k_eff, axis=1) + flexibility
+    n_rows = force.shape[0]
+    q = np.zeros_like(omega)
+    v = np.zeros_like(omega)
+    u_t8, v_t8 = np.zeros(n_rows), np.zeros(n_rows)
+    f_nl, _, _ = t8_force(u_t8, v_t8)
+    a = (force[:, 0] - f_nl)[:, None] * phi
+    out = np.zeros((n_rows, n_t))
+    out[:, 0] = np.sum(q * phi, axis=1) + flexibility * (force[:, 0] - f_nl)
+    for n in range(1, n_t):
+        rhs = (4.0 / h**2) * q + (4.0 / h) * v + a + c * ((2.0 / h) * q + v)
+        q_free = rhs / k_eff
+        u_free = np.sum(q_free * phi, axis=1)
+        u = u_free + gain * (force[:, n] - f_nl)
+        for _ in range(_NEWTON_MAX_ITERATIONS):
+            vel = (2.0 / h) * (u - u_t8) - v_t8
+            f_nl, df_du, df_dv = t8_force(u, vel)
+            step = (u - u_free - gain * (force[:, n] - f_nl)) / (1.0 + gain * (df_du + (2.0 / h) * df_dv))
+            u = u - step
+            if np.all(np.abs(step) < _NEWTON_TOLERANCE_M):
+                break
+        vel = (2.0 / h) * (u - u_t8) - v_t8
+        f_nl, _, _ = t8_force(u, vel)
+        net = force[:, n] - f_nl
+        q_new = q_free + net[:, None] * (phi / k_eff)
+        v_new = (2.0 / h) * (q_new - q) - v
+        a = (4.0 / h**2) * (q_new - q) - (4.0 / h) * v - a
+        v = v_new
+        q = q_new
+        u_t8, v_t8 = u, vel
+        out[:, n] = np.sum(q * phi, axis=1) + flexibility * net
+    return out
+
+
+def _batched_t8_force(classes, strength, stiffness):
+    """f(u, v) -> (force, d/du, d/dv) over all rows, one call per effect class."""
+    from datagen.effects.human import HumanEffectContext
+
+    groups = []
+    for cls in dict.fromkeys(classes):
+        index = np.flatnonzero(classes == cls)
+        effect = cls(0.0)
+        # One instance carrying every row's strength: the effects' forces are elementwise.
+        object.__setattr__(effect, "strength", strength[index])
+        context = HumanEffectContext(stiffness[index])
+        groups.append((index, effect, context))
+
+    def per_row(index, u, v):
+        parts = [cls(float(s)).t8_force(u[i:i + 1], v[i:i + 1], HumanEffectContext(float(k)))
+                 for i, (cls, s, k) in enumerate(zip(classes[index], strength[index], stiffness[index]))]
+        return tuple(np.concatenate([np.broadcast_to(p[j], (1,)) for p in parts]) for j in range(3))
+
+    vectorised = {id(e): True for _, e, _ in groups}
+    whole = len(groups) == 1 and groups[0][0].size == classes.size  # one class on every row
+
+    def call(index, effect, context, u, v):
+        if vectorised[id(effect)]:
+            try:
+                parts = effect.t8_force(u, v, context)
+                return [p if np.shape(p) == u.shape else np.broadcast_to(p, u.shape) for p in parts]
+            except (TypeError, ValueError):
+                vectorised[id(effect)] = False
+        return per_row(index, u, v)
+
+    def t8_force(u, v):
+        if whole:
+            index, effect, context = groups[0]
+            return tuple(call(index, effect, context, u, v))
+        force, d_du, d_dv = np.zeros_like(u), np.zeros_like(u), np.zeros_like(u)
+        for index, effect, context in groups:
+            force[index], d_du[index], d_dv[index] = call(index, effect, context, u[index], v[index])
+        return force, d_du, d_dv
+
+    return t8_force
