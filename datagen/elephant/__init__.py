@@ -11,7 +11,8 @@ Public API (documented in docs/elephant.md)::
     tip_position, movement_class
     interpolate_shapes                               Eqs. 15-16
     generate_reaching_trials, trials_from_frame      synthetic data in the DESIGN.md schema
-    estimate_forces                                  cvxpy force estimation (imports cvxpy lazily)
+    synthesise_dorsal_markers, reconstruct_centres   dorsal markers and ellipse-fit centres
+    estimate_forces, choose_smoothness_weight        cvxpy force estimation (imports cvxpy lazily)
     fit_stereotypical_laws, invert_laws              Eqs. 12-14
 """
 
@@ -25,6 +26,7 @@ from datagen.elephant.kinematics import (
     tip_position,
     trunk_volume,
 )
+from datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
 from datagen.elephant.reaching import interpolate_shapes
 from datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
 from datagen.elephant.synthetic import generate_reaching_trials, trials_from_frame
@@ -33,6 +35,7 @@ from datagen.elephant.trunk import ElephantTrunk
 _LAZY = {
     "estimate_forces": "datagen.elephant.estimation",
     "ForceEstimate": "datagen.elephant.estimation",
+    "choose_smoothness_weight": "datagen.elephant.estimation",
     "fit_stereotypical_laws": "datagen.elephant.laws",
     "invert_laws": "datagen.elephant.laws",
     "StereotypicalLaws": "datagen.elephant.laws",
@@ -50,7 +53,7 @@ def __getattr__(name):
 
 __all__ = [
     "BatchTrajectory", "ElephantTrunk", "TrunkGeometry", "generate_reaching_trials",
-    "interpolate_shapes", "movement_class", "natural_frequencies_hz", "segment_curvature",
+    "interpolate_shapes", "movement_class", "reconstruct_centres", "synthesise_dorsal_markers", "natural_frequencies_hz", "segment_curvature",
     "segment_curvature_components", "segment_lengths", "simulate_batch", "static_equilibrium",
     "tip_position", "trials_from_frame", "trunk_volume", *_LAZY,
 ]

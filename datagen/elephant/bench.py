@@ -20,12 +20,21 @@ import time
 import numpy as np
 
 
-def _median_time(fn, repeats: int) -> float:
-    times = []
+# Both wall-clock and process CPU time are recorded: on a shared, oversubscribed machine
+# the CPU time is the better estimate of the uncontended wall time (the code is
+# single-threaded apart from small BLAS calls).
+_CPU: dict[str, float] = {}
+
+
+def _median_time(fn, repeats: int, label: str | None = None) -> float:
+    times, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn()
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    if label:
+        _CPU[label] = float(np.median(cpu))
     return float(np.median(times))
 
 
@@ -44,12 +53,15 @@ def _forward(quick: bool) -> dict:
     x0 = first.positions_m[0, 0]
     batch_big = np.repeat(programme, big, axis=0)
     repeats = 1 if quick else 3
-    t_one = _median_time(lambda: simulate_batch(trunk, programme, duration, initial_positions_m=x0), repeats)
-    t_big = _median_time(lambda: simulate_batch(trunk, batch_big, duration, initial_positions_m=x0), repeats)
+    t_one = _median_time(lambda: simulate_batch(trunk, programme, duration, initial_positions_m=x0),
+                         repeats, "one")
+    t_big = _median_time(lambda: simulate_batch(trunk, batch_big, duration, initial_positions_m=x0),
+                         repeats, "big")
     fast = simulate_batch(trunk, programme, duration, initial_positions_m=x0)
-    start = time.perf_counter()
-    _, ref = simulate_reference(trunk, trunk.rod_tensions(programme[0]), duration, x0)
-    t_ivp = time.perf_counter() - start
+    refs = []
+    t_ivp = _median_time(lambda: refs.append(
+        simulate_reference(trunk, trunk.rod_tensions(programme[0]), duration, x0)[1]), 1, "ivp")
+    ref = refs[0]
     tip_gap = float(np.max(np.linalg.norm(ref[:, -1] - fast.positions_m[0, :, -1], axis=-1)))
     return {
         "duration_s": duration,
@@ -61,6 +73,10 @@ def _forward(quick: bool) -> dict:
         "speedup_batch1_vs_solve_ivp": t_ivp / t_one,
         "speedup_batch_large_vs_solve_ivp": t_ivp / (t_big / big),
         "tip_max_gap_vs_solve_ivp_m": tip_gap,
+        "cpu_seconds_per_trajectory_batch1": _CPU["one"],
+        "cpu_seconds_per_trajectory_batch_large": _CPU["big"] / big,
+        "cpu_seconds_per_trajectory_solve_ivp": _CPU["ivp"],
+        "cpu_speedup_batch_large_vs_solve_ivp": _CPU["ivp"] / (_CPU["big"] / big),
     }
 
 
@@ -89,11 +105,12 @@ def _estimation(quick: bool) -> dict:
     f_prev = np.zeros(problem.n)
     problem.solve(systems[0][2], systems[0][3], f_prev, lam)  # compile once, outside timing
 
-    dpp_times, rebuild_times, lsq_times, agree = [], [], [], []
+    dpp_times, rebuild_times, lsq_times, agree, dpp_cpu = [], [], [], [], []
     for G, r, R, c in systems:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         f_dpp, _, _ = problem.solve(R, c, f_prev, lam)
         dpp_times.append(time.perf_counter() - start)
+        dpp_cpu.append(time.process_time() - start_cpu)
 
         start = time.perf_counter()
         fresh = StepProblem.__new__(StepProblem)
@@ -129,6 +146,7 @@ def _estimation(quick: bool) -> dict:
         "solver": problem.solver,
         "cvxpy_version": cp.__version__,
         "ms_per_step_dpp_warm": 1e3 * float(np.median(dpp_times)),
+        "cpu_ms_per_step_dpp_warm": 1e3 * float(np.median(dpp_cpu)),
         "ms_per_step_rebuilt": 1e3 * float(np.median(rebuild_times)),
         "ms_per_step_scipy_least_squares": 1e3 * float(np.median(lsq_times)),
         "speedup_dpp_vs_rebuilt": float(np.median(rebuild_times) / np.median(dpp_times)),
@@ -138,10 +156,13 @@ def _estimation(quick: bool) -> dict:
 
 def run(quick: bool = False) -> dict:
     """All elephant benchmarks; see the module docstring."""
+    import os
+
     return {
         "model": "elephant",
         "quick": bool(quick),
-        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
+        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+                    "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0]},
         "forward": _forward(quick),
         "force_estimation_step": _estimation(quick),
     }

@@ -115,37 +115,45 @@ class StepProblem:
         scale = np.empty((nseg, 3))
         scale[:, 0], scale[:, 1], scale[:, 2] = long_max, long_max, rad_max
         w = 1.0 / scale.ravel()
-        self.R = cp.Parameter((self.n, self.n), name="R")
-        self.c = cp.Parameter(self.n, name="c")
-        # sqrt(lam_S) W and sqrt(lam_S) W f_prev as Parameters: a Parameter times an
-        # expression that holds another Parameter would not be DPP.
-        self.smooth_w = cp.Parameter(self.n, nonneg=True, name="sqrt_smoothness_weight")
-        self.smooth_target = cp.Parameter(self.n, name="smooth_target")
         self.w = w
+        # The three quadratic terms are folded into one least squares ||R' f - c'||^2 with
+        # R'^T R' = R^T R + (lam_T + lam_S) W^2 and R'^T c' = R^T c + lam_S W^2 f_prev (equal
+        # up to a constant): one atom and a 27 x 27 Parameter keep cvxpy's per-solve
+        # overhead small. R' enters as a Parameter times the Variable, which is DPP.
+        self.R = cp.Parameter((self.n, self.n), name="R_combined")
+        self.c = cp.Parameter(self.n, name="c_combined")
         self.f = cp.Variable(self.n, name="segment_forces")
-        d_fl, f_ml, f_r = self.f[0::3], self.f[1::3], self.f[2::3]
-        self.constraints = [f_ml - 0.5 * d_fl >= 0, f_ml + 0.5 * d_fl >= 0,
-                            f_ml + 0.5 * d_fl <= long_max, f_ml - 0.5 * d_fl <= long_max,
-                            f_r >= 0, f_r <= rad_max]
-        objective = (cp.sum_squares(self.R @ self.f - self.c)
-                     + TIKHONOV_WEIGHT * cp.sum_squares(cp.multiply(w, self.f))
-                     + cp.sum_squares(cp.multiply(self.smooth_w, self.f) - self.smooth_target))
+        # Tension-only and upper bounds as one constant matrix inequality A f <= b: dorsal
+        # (F_mL + dF_L/2) and ventral (F_mL - dF_L/2) in [0, F_max,L], F_R in [0, F_max,R].
+        rows, bounds = [], []
+        for s_ in range(nseg):
+            for coef, hi in (((0.5, 1.0, 0.0), long_max[s_]), ((-0.5, 1.0, 0.0), long_max[s_]),
+                             ((0.0, 0.0, 1.0), rad_max[s_])):
+                row = np.zeros(self.n)
+                row[3 * s_: 3 * s_ + 3] = coef
+                rows += [row, -row]
+                bounds += [hi, 0.0]
+        self.A = np.array(rows)
+        self.b = np.array(bounds)
+        self.constraints = [self.A @ self.f <= self.b]
+        objective = cp.sum_squares(self.R @ self.f - self.c)
         self.problem = cp.Problem(cp.Minimize(objective), self.constraints)
         if not self.problem.is_dcp(dpp=True):
             raise RuntimeError("force-estimation problem is not DPP")
         self.solver = solver
 
     def solve(self, R, c, f_prev, lam_s):
-        root = np.sqrt(lam_s) * self.w
-        self.R.value, self.c.value = R, c
-        self.smooth_w.value, self.smooth_target.value = root, root * f_prev
+        w2 = self.w**2
+        normal = R.T @ R + np.diag((TIKHONOV_WEIGHT + lam_s) * w2)
+        rhs = R.T @ c + lam_s * w2 * f_prev
+        chol = np.linalg.cholesky(normal)  # lower L, L L^T = normal; R' = L^T
+        self.R.value = chol.T
+        self.c.value = np.linalg.solve(chol, rhs)
         self.problem.solve(solver=self.solver, warm_start=True)
         status = self.problem.status
         value = self.f.value if self.f.value is not None else np.full(self.n, np.nan)
-        active = 0
-        for con in self.constraints:
-            if con.dual_value is not None:
-                active += int(np.sum(np.abs(con.dual_value) > 1e-6))
+        dual = self.constraints[0].dual_value
+        active = 0 if dual is None else int(np.sum(np.abs(dual) > 1e-6))
         return value, status, active
 
 

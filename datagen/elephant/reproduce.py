@@ -152,7 +152,11 @@ def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(
         label = classes[k] if classes[k] in per_class else truth.intended_class[k]
         per_class[label].append({"k_mae": k_mae, "l_mae": l_mae, "tip_mae": float(tip_err.mean()),
                                  "tip_rmae_pct": 100 * float(tip_err.mean()) / max(path, 1e-9)})
-    errors: dict = {"n_trials": {c: len(v) for c, v in per_class.items()}}
+    # A trial whose kinematics fall below both thresholds ("none") is scored in the class
+    # its force programme was meant to produce, and listed here.
+    errors: dict = {"n_trials": {c: len(v) for c, v in per_class.items()},
+                    "unclassified_trials_scored_as_intended": {
+                        str(k): truth.intended_class[k] for k, c in classes.items() if c not in per_class}}
     for cls, rows in per_class.items():
         if not rows:
             errors.update({f"curvature_mae_deg_m_{cls}": None, f"length_mae_m_{cls}": None,

@@ -39,7 +39,10 @@ def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = 
                        x0: np.ndarray | None = None, rest_positions_m: np.ndarray | None = None,
                        n_load_steps: int = 4, tol_N: float = 1e-8, max_iter: int = 40) -> np.ndarray:
     """Equilibrium positions (N, 3) under gravity and constant active tensions (R,)."""
-    if x0 is None:
+    # From the rest state the loads are ramped (Newton from an unloaded guess can jump to a
+    # buckled branch); from a given nearby guess one full-load solve is enough.
+    ramp = x0 is None
+    if ramp:
         if rest_positions_m is None:
             raise ValueError("give x0 or rest_positions_m")
         x0 = rest_positions_m
@@ -48,7 +51,7 @@ def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = 
     scale = max(1.0, float(np.sum(system.node_mass_kg) * np.linalg.norm(system.gravity_m_s2)))
     if active_tension_N is not None:
         scale = max(scale, float(np.max(np.abs(active_tension_N))))
-    loads = np.linspace(0.0, 1.0, n_load_steps + 1)[1:] if x0 is rest_positions_m else [1.0]
+    loads = np.linspace(0.0, 1.0, n_load_steps + 1)[1:] if ramp else [1.0]
     for load in loads:
         for _ in range(max_iter):
             res = _residual(system, x, active_tension_N, load)
