@@ -20,7 +20,7 @@ from surrogates.checkpoint import Surrogate
 from surrogates.features import Columns
 
 
-def _time_surrogate(surrogate: Surrogate, rows: Columns, min_seconds: float = 0.02) -> float:
+def time_surrogate_call(surrogate: Surrogate, rows: Columns, min_seconds: float = 0.02) -> float:
     import torch
 
     # One thread, as the physics runs in one process: intra-op threads on a small batch
@@ -50,7 +50,7 @@ def time_against_physics(
         start = time.perf_counter()
         out = physics.simulate(rows)
         physics_s.append(time.perf_counter() - start)
-        surrogate_s.append(_time_surrogate(surrogate, rows))
+        surrogate_s.append(time_surrogate_call(surrogate, rows))
     # The sweep adapter runs whole samples; when it computed more pairs than were asked for,
     # the physics' cost per row is per pair it computed.
     computed = int(getattr(physics, "rows_computed", n) or n)
