@@ -47,9 +47,11 @@ def demo_copy(path: Path, n_samples: int, out_dir: Path) -> Path:
 
 
 def per_sample_columns(db: Path) -> tuple[np.ndarray, dict, dict, list[str]]:
-    """``sample_id``, swept inputs and scalar outputs of each sample's first condition.
+    """``sample_id``, swept scalar inputs and scalar outputs under the first load condition.
 
-    Failed rows are left out: their outputs are null. Returns (ids, inputs, outputs, swept).
+    Every property is taken under the same condition (the lowest ``condition_id``, e.g. the
+    first force level), so values compare across samples; a sample whose row under that
+    condition failed is left out (its outputs are null). Returns (ids, inputs, outputs, swept).
     """
     import pyarrow.compute as pc
 
@@ -61,12 +63,13 @@ def per_sample_columns(db: Path) -> tuple[np.ndarray, dict, dict, list[str]]:
                      and not hasattr(info.schema.field(n).type, "list_size")]
     outputs = list(info.metadata.get("outputs", []))
     table = read_table(db, ["sample_id", "condition_id", "status", *scalar_inputs, *outputs])
-    table = table.filter(pc.equal(table["status"], "ok")).sort_by([("sample_id", "ascending"),
-                                                                   ("condition_id", "ascending")])
-    ids = table["sample_id"].to_numpy()
-    first = np.r_[True, ids[1:] != ids[:-1]] if len(ids) else np.zeros(0, bool)
-    pick = lambda name: table[name].to_numpy(zero_copy_only=False).astype(float)[first]  # noqa: E731
-    return ids[first], {n: pick(n) for n in scalar_inputs}, {n: pick(n) for n in outputs}, scalar_inputs
+    first_condition = pc.min(table["condition_id"]).as_py()
+    table = table.filter(pc.and_(pc.equal(table["status"], "ok"),
+                                 pc.equal(table["condition_id"], first_condition)))
+    table = table.sort_by([("sample_id", "ascending")])
+    pick = lambda name: table[name].to_numpy(zero_copy_only=False).astype(float)  # noqa: E731
+    return (table["sample_id"].to_numpy(), {n: pick(n) for n in scalar_inputs},
+            {n: pick(n) for n in outputs}, scalar_inputs)
 
 
 def _scatter_png(path: Path, model: str, x, y, color, names) -> Path:

@@ -95,3 +95,29 @@ def test_trunk_views_recording_is_consistent_with_the_signals(tmp_path):
     assert n_rods == summary["elephant"]["n_rods"]
     tip = scalar_values(entities["/elephant/signals/tip_z_m"])
     assert tip[0] == pytest.approx(-1.85, abs=0.1)  # a 1.85 m trunk hanging from its base
+
+
+def test_per_sample_columns_compare_samples_under_one_condition(tmp_path):
+    """A tiny database in the documented format: two conditions per sample, one failed row."""
+    from datagen.demo.sweep_step import per_sample_columns
+    from datagen.io.schema import TableLayout, rows_to_table
+    from datagen.io.shards import shard_path, write_shard
+
+    layout = TableLayout(model="human", inputs={"height_cm": 0, "force_max_N": 0},
+                         outputs=("K_N_per_m",), series={"t8_displacement_mm": 3})
+    schema = layout.arrow_schema({"swept": ["height_cm"]})
+    rows = []
+    for sample_id in (5, 3, 9):
+        for condition_id, force in enumerate((90.0, 120.0)):
+            rows.append({"sample_id": sample_id, "condition_id": condition_id, "status": "ok", "reason": None,
+                         "height_cm": 160.0 + sample_id, "force_max_N": force,
+                         "K_N_per_m": 1000.0 * sample_id + force, "t8_displacement_mm": [0.0, 1.0, 2.0]})
+    rows[-2] = {"sample_id": 9, "condition_id": 0, "status": "failed", "reason": "diverged",
+                "height_cm": 169.0, "force_max_N": 90.0}
+    write_shard(rows_to_table(rows, schema), shard_path(tmp_path, 0))
+    ids, inputs, outputs, swept = per_sample_columns(tmp_path)
+    # all at condition 0 (90 N); sample 9 failed there, so it is left out, not mixed in at 120 N
+    np.testing.assert_array_equal(ids, [3, 5])
+    assert swept == ["height_cm"]
+    np.testing.assert_allclose(inputs["height_cm"], [163.0, 165.0])
+    np.testing.assert_allclose(outputs["K_N_per_m"], [3090.0, 5090.0])
