@@ -41,14 +41,14 @@ def _median_time(fn, repeats: int, label: str | None = None) -> float:
 def _forward(quick: bool) -> dict:
     from datagen.elephant.dynamics import simulate_batch
     from datagen.elephant.reference import simulate_reference
-    from datagen.elephant.synthetic import _programme, muscle_areas_m2
+    from datagen.elephant.synthetic import reaching_programme
     from datagen.elephant.trunk import ElephantTrunk
 
     trunk = ElephantTrunk()
     duration = 0.5 if quick else 2.0
     big = 32 if quick else 256
     rng = np.random.default_rng(0)
-    programme = _programme(rng, muscle_areas_m2(trunk), "BE", duration)[None]
+    programme = reaching_programme(rng, trunk, "BE", duration)[None]
     first = simulate_batch(trunk, programme, 1.0 / 100)  # equilibrium start, reused below
     x0 = first.positions_m[0, 0]
     batch_big = np.repeat(programme, big, axis=0)

@@ -74,9 +74,14 @@ def muscle_areas_m2(trunk: ElephantTrunk) -> tuple[np.ndarray, np.ndarray]:
     return longitudinal, radial
 
 
-def _programme(rng, areas, intended: str, duration_s: float):
-    """Control samples (n_ctrl, 9, 3) at CONTROL_HZ for one trial."""
-    a_long, a_rad = areas
+def reaching_programme(rng: np.random.Generator, trunk: ElephantTrunk, intended: str,
+                       duration_s: float) -> np.ndarray:
+    """One trial's force programme: control samples (n_ctrl, 9, 3) = (dF_L, F_mL, F_R) at
+    CONTROL_HZ, drawn from ``rng`` as described in the module docstring; ``intended`` is
+    "B" or "BE"."""
+    if intended not in BEND_KPA:
+        raise InputError(f"movement class must be 'B' or 'BE', got {intended!r}")
+    a_long, a_rad = muscle_areas_m2(trunk)
     nseg = a_long.size
     tone_ml = rng.uniform(*TONE_LONGITUDINAL_KPA) * KPA * a_long
     tone_r = rng.uniform(*TONE_RADIAL_KPA) * KPA * a_rad
@@ -107,10 +112,9 @@ def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, eff
         raise InputError(f"noise_m must be >= 0, got {noise_m!r}")
     trunk = trunk or ElephantTrunk(effects=effects)
     rng = np.random.default_rng(seed)
-    areas = muscle_areas_m2(trunk)
     intended = ["B" if k % 3 == 0 else "BE" for k in range(n_trials)]  # 1:2, as in the paper
     durations = [float(np.round(rng.uniform(*duration_range_s), 2)) for _ in range(n_trials)]
-    programmes = [_programme(rng, areas, c, d) for c, d in zip(intended, durations)]
+    programmes = [reaching_programme(rng, trunk, c, d) for c, d in zip(intended, durations)]
     n_max = max(p.shape[0] for p in programmes)
     padded = np.stack([np.concatenate([p, np.repeat(p[-1:], n_max - p.shape[0], 0)]) for p in programmes])
     traj = simulate_batch(trunk, padded, n_max / CONTROL_HZ, progress=progress)

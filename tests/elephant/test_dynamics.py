@@ -8,7 +8,7 @@ from datagen.elephant import ElephantTrunk, simulate_batch, static_equilibrium
 from datagen.elephant.dynamics import default_time_step
 from datagen.elephant.reference import simulate_reference
 from datagen.elephant.rods import mechanical_energy
-from datagen.elephant.synthetic import _programme, muscle_areas_m2
+from datagen.elephant.synthetic import reaching_programme
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,7 @@ def trunk():
 @pytest.fixture(scope="module")
 def reach(trunk):
     rng = np.random.default_rng(7)
-    return _programme(rng, muscle_areas_m2(trunk), "BE", 0.3)[None]
+    return reaching_programme(rng, trunk, "BE", 0.3)[None]
 
 
 def test_batched_matches_solve_ivp_at_tip(trunk, reach):

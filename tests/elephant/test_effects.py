@@ -7,7 +7,7 @@ import pytest
 from datagen.effects.base import effect_names, make_effect
 from datagen.elephant import ElephantTrunk, simulate_batch
 from datagen.elephant.dynamics import default_time_step
-from datagen.elephant.synthetic import _programme, muscle_areas_m2
+from datagen.elephant.synthetic import reaching_programme
 from datagen.errors import InputError
 
 NAMES = ["anisotropic_stiffness", "stiffness_gradient", "tissue_viscosity"]
@@ -19,7 +19,7 @@ def test_registered():
 
 def _reach():
     trunk = ElephantTrunk()
-    return _programme(np.random.default_rng(3), muscle_areas_m2(trunk), "BE", 0.2)[None]
+    return reaching_programme(np.random.default_rng(3), trunk, "BE", 0.2)[None]
 
 
 @pytest.mark.parametrize("name", NAMES)
