@@ -1,42 +1,61 @@
 """The held-out decision: does a candidate effect explain the misfit?
 
 An effect counts only if all of these hold (REFERENCE.md, "A diagnosis loop that holds
-up"): its refit lowers the error on held-out trials (whole force levels or trials that took
-no part in the fit) by at least ``materiality``; its fitted strength lies in the effect's
-physically allowed range; and its 95 % interval excludes 0. On long, correlated series a
-small AIC gain appears with no real effect, which is why AICc is reported but not decisive.
+up"), judged on held-out units (whole force levels or trials that took no part in the fit):
+
+- **material**: the refit removes at least ``EXCESS_FRACTION`` of the held-out misfit that
+  noise does not explain, RSS_base - RSS_with >= f (RSS_base - n sigma^2), and
+- **significant out of sample**: that reduction is large against the noise,
+  (RSS_base - RSS_with) / sigma^2 >= ``MIN_HELDOUT_CHI2_DROP`` (a 5-sigma likelihood-ratio
+  gain on data the fit never saw; on null data it is a chi^2-sized number of order 1);
+- **physical**: the fitted strength lies inside the effect's allowed range, not on 0;
+- **non-zero**: its 95 % interval excludes 0.
+
+Judging the share of the *excess* over noise (rather than the raw held-out error, which
+noise floors) keeps a weak but real effect detectable at high noise, while the chi^2 drop
+keeps noise from passing as a share of nothing. AICc is reported, not decisive: on long,
+correlated series a small AIC gain appears with no real effect.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-# A held-out error must fall by at least this fraction to count as explained.
-MATERIALITY = 0.2
+EXCESS_FRACTION = 0.5
+MIN_HELDOUT_CHI2_DROP = 25.0
 
 
 @dataclass(frozen=True)
 class Decision:
     accepted: bool
-    heldout_reduction: float  # 1 - heldout_with / heldout_baseline
+    heldout_reduction: float  # 1 - heldout_error_with / heldout_error_baseline
+    excess_explained: float  # share of the held-out misfit beyond noise that the effect removes
+    heldout_chi2_drop: float  # (RSS_base - RSS_with) / sigma^2 on held-out units
     reasons: tuple[str, ...]  # why it was rejected (empty when accepted)
 
 
 def decide(
-    heldout_baseline: float,
-    heldout_with: float,
+    heldout_rss_base: float,
+    heldout_rss_with: float,
+    n_heldout: int,
+    sigma: float,
     strength: float,
     ci95: tuple[float, float],
     allowed: tuple[float, float],
-    materiality: float = MATERIALITY,
 ) -> Decision:
-    reduction = 1.0 - heldout_with / heldout_baseline if heldout_baseline > 0 else 0.0
+    drop = heldout_rss_base - heldout_rss_with
+    excess = max(heldout_rss_base - n_heldout * sigma**2, 1e-300)
+    share = drop / excess
+    chi2_drop = drop / sigma**2
+    reduction = 1.0 - (heldout_rss_with / heldout_rss_base) ** 0.5 if heldout_rss_base > 0 else 0.0
     reasons = []
-    if reduction < materiality:
-        reasons.append(f"held-out error falls by {reduction:.1%} < {materiality:.0%}")
+    if share < EXCESS_FRACTION:
+        reasons.append(f"explains {max(share, 0):.0%} < {EXCESS_FRACTION:.0%} of the held-out misfit beyond noise")
+    if chi2_drop < MIN_HELDOUT_CHI2_DROP:
+        reasons.append(f"held-out chi^2 falls by {chi2_drop:.1f} < {MIN_HELDOUT_CHI2_DROP:g}")
     lo, hi = allowed
     if not lo <= strength <= hi or strength == 0.0:
         reasons.append(f"strength {strength:.4g} outside the physical range ({lo}, {hi})")
     if ci95[0] <= 0.0 <= ci95[1]:
         reasons.append(f"95% interval [{ci95[0]:.3g}, {ci95[1]:.3g}] contains 0")
-    return Decision(not reasons, reduction, tuple(reasons))
+    return Decision(not reasons, reduction, float(share), float(chi2_drop), tuple(reasons))

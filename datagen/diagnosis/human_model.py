@@ -128,25 +128,30 @@ class HumanDiagnosisModel:
         # Static compliance: least-squares gain between nominal and measured responses.
         gain = float(nominal @ measured / max(nominal @ nominal, 1e-300))
         stiffness = float(np.clip(1.0 / max(gain, 1e-3), *STIFFNESS_RANGE))
-        # Frequency from the largest trial alone (concatenated records would add edges).
+        # Frequency of the ringing of the largest trial alone (concatenated records would add
+        # edges): the displacement minus its least-squares quasi-static part gain * force.
         last = self.trials[-1]
-        f_nom = _dominant_frequency(nominal[-last.n_samples:], self.dt_s)
-        f_meas = _dominant_frequency(last.displacement_m, self.dt_s)
+        f_nom = _dominant_frequency(_ringing(nominal[-last.n_samples:], last.force_N), self.dt_s)
+        f_meas = _dominant_frequency(_ringing(last.displacement_m, last.force_N), self.dt_s)
         mass = stiffness * (f_nom / f_meas) ** 2 if f_nom > 0 and f_meas > 0 else stiffness
         return np.array([stiffness, float(np.clip(mass, *MASS_RANGE)), x[2]])
 
 
-def _dominant_frequency(signal: np.ndarray, dt_s: float) -> float:
-    """Peak of the velocity spectrum in 0.5-20 Hz, refined by parabolic interpolation.
+def _ringing(displacement: np.ndarray, force: np.ndarray) -> np.ndarray:
+    gain = float(displacement @ force / max(force @ force, 1e-300))
+    return displacement - gain * force
 
-    The velocity weights the ringing over the static offset; zero padding to 16x the record
-    and the parabola through the peak bin resolve the frequency far below 1 / duration.
+
+def _dominant_frequency(signal: np.ndarray, dt_s: float) -> float:
+    """Peak of the spectrum in 0.5-10 Hz (the trunk's dominant modes), refined by parabola.
+
+    Zero padding to 16x the record and the parabola through the peak bin resolve the
+    frequency far below 1 / duration; the band stops where sensor noise would dominate.
     """
-    velocity = np.diff(signal)
-    n_fft = 16 * velocity.size
-    spectrum = np.abs(np.fft.rfft(velocity * np.hanning(velocity.size), n=n_fft))
+    n_fft = 16 * signal.size
+    spectrum = np.abs(np.fft.rfft((signal - signal.mean()) * np.hanning(signal.size), n=n_fft))
     freqs = np.fft.rfftfreq(n_fft, dt_s)
-    band = np.flatnonzero((freqs > 0.5) & (freqs < 20.0))
+    band = np.flatnonzero((freqs > 0.5) & (freqs < 10.0))
     if band.size < 3:
         return 0.0
     k = band[np.argmax(spectrum[band])]

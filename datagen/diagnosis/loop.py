@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from datagen.diagnosis.adapter import DiagnosisModel
-from datagen.diagnosis.decide import MATERIALITY, decide
+from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
 from datagen.diagnosis.fitting import FitProblem, evaluate, fit
 from datagen.diagnosis.lockstep import fit_lockstep
 from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
@@ -129,7 +129,8 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
         held = _Held(held_data - y_held[0], y_held[0])
         strength, ci = result.value(name), result.ci95(name)
         heldout = relative_rms(held.residual, held_data)
-        decision = decide(baseline["heldout_error"], heldout, strength, ci, classes[name].allowed)
+        decision = decide(base_held.rss, float(held.residual @ held.residual), held.residual.size,
+                          adapter.sigma, strength, ci, classes[name].allowed)
         refits[name] = (result, held, decision)
     steps.update(len(names))
     steps.close()
@@ -149,6 +150,8 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
             "error": relative_rms(result.residual, adapter.data(fit_units)),
             "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
             "delta_aicc": result.aicc - base.aicc,
+            "heldout_excess_explained": decision.excess_explained,
+            "heldout_chi2_drop": decision.heldout_chi2_drop,
             "accepted": decision.accepted,
             "rejected_because": list(decision.reasons),
         })
@@ -182,8 +185,10 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
         "missing_effect": missing,
         "with_effect": with_effect,
         "decision_rule": {
-            "materiality": MATERIALITY,
-            "requires": ["held-out error falls by >= materiality",
+            "excess_fraction": EXCESS_FRACTION,
+            "min_heldout_chi2_drop": MIN_HELDOUT_CHI2_DROP,
+            "requires": ["removes >= excess_fraction of the held-out misfit beyond noise",
+                         "held-out chi^2 drop >= min_heldout_chi2_drop",
                          "strength inside the allowed range", "95% interval excludes 0"],
         },
         "_curves": curves,

@@ -62,11 +62,18 @@ def test_score_test_matches_closed_form_and_ignores_absorbable_columns():
     assert score_test("neg", residual, -(x**2), baseline_J, (0.0, np.inf)).score == 0.0
 
 
-def test_decision_requires_all_three_conditions():
-    assert decide(0.1, 0.02, 0.3, (0.2, 0.4), (0, np.inf)).accepted
-    assert not decide(0.1, 0.09, 0.3, (0.2, 0.4), (0, np.inf)).accepted  # not material
-    assert not decide(0.1, 0.02, 0.3, (-0.1, 0.7), (0, np.inf)).accepted  # CI holds 0
-    assert not decide(0.1, 0.02, 0.0, (0.0, 0.0), (0, np.inf)).accepted  # at the boundary
+def test_decision_requires_every_condition():
+    n, sigma = 1000, 1e-3
+    floor = n * sigma**2  # RSS of pure noise
+    ok = dict(n_heldout=n, sigma=sigma, strength=0.3, ci95=(0.2, 0.4), allowed=(0, np.inf))
+    accepted = decide(10 * floor, 1.1 * floor, **ok)
+    assert accepted.accepted and accepted.excess_explained == pytest.approx(8.9 / 9)
+    # Explains only a third of the excess over noise: not material.
+    assert not decide(10 * floor, 7 * floor, **ok).accepted
+    # Null data: all misfit is noise; a refit that trims noise is not a discovery.
+    assert not decide(1.0 * floor, 0.99 * floor, **ok).accepted
+    assert not decide(10 * floor, 1.1 * floor, **{**ok, "ci95": (-0.1, 0.7)}).accepted
+    assert not decide(10 * floor, 1.1 * floor, **{**ok, "strength": 0.0}).accepted
 
 
 def test_noise_estimate_from_second_differences():

@@ -1,0 +1,52 @@
+"""Human diagnosis on synthetic data with a hidden effect: the right effect, or none.
+
+Each human effect is planted at two strengths and two noise levels (realistic, and four
+times realistic: 0.2 mm laser, 2 N load cell). The diagnosis only sees the measurement
+file; the tests check only what it reports against what was planted.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from datagen.diagnosis.loop import run_loop
+from datagen.diagnosis.run import build_adapter
+
+CASES = [
+    (effect, strength, noise)
+    for effect, strengths in (
+        ("stiffness_softening", (0.15, 0.3)),
+        ("quadratic_damping", (300.0, 800.0)),
+        ("coulomb_friction", (3.0, 8.0)),
+    )
+    for strength in strengths
+    for noise in ("1", "4")
+]
+
+
+def diagnose_file(path):
+    adapter, _ = build_adapter("human", path)
+    return run_loop(adapter, progress=False)
+
+
+@pytest.mark.parametrize("effect, strength, noise", CASES)
+def test_planted_effect_is_found_and_heldout_error_halves(synth_human, effect, strength, noise):
+    report = diagnose_file(synth_human(f"{effect}={strength}", noise=noise, seed=hash(effect) % 100))
+    assert report["ranking"][0]["effect"] == effect
+    assert report["missing_effect"] == effect
+    with_effect = report["with_effect"]
+    assert with_effect["heldout_error"] <= 0.5 * report["baseline"]["heldout_error"]
+    lo, hi = with_effect["ci95"]
+    assert lo > 0
+    # The fitted strength is the planted one to within a third (the interval is reported;
+    # its coverage is measured by the scorecard, not asserted on one draw).
+    assert with_effect["strength"] == pytest.approx(strength, rel=0.35)
+
+
+@pytest.mark.parametrize("noise, seed", [("1", 11), ("4", 12)])
+def test_null_data_reports_no_effect(synth_human, noise, seed):
+    report = diagnose_file(synth_human("none", noise=noise, seed=seed))
+    assert report["missing_effect"] is None
+    assert report["with_effect"] is None
+    # With no effect the baseline explains the data to the noise: chi^2/dof near 1.
+    assert report["baseline"]["chi2_per_dof"] == pytest.approx(1.0, abs=0.15)
