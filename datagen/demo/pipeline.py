@@ -6,8 +6,8 @@ Parquet, a small surrogate per model, the elephant validation against the stereo
 the 3D trunk views, and a hidden-effect diagnosis — each writing under ``out_dir``
 and into one recording, ``out_dir/demo.rrd``. ``out_dir/report.md`` and ``demo.json`` are
 written at the end whatever happened. The return value is the exit code: 0 when every step
-ran, 1 when one failed or was skipped, 2 when ``--spawn`` found no viewer (the files are
-written anyway). An ``out_dir`` that cannot be written raises ``InputError`` before any work.
+ran, 1 when one failed or was skipped, 2 when ``--spawn`` found no viewer or ``--connect``
+reached none (the files are written anyway). An ``out_dir`` that cannot be written raises ``InputError`` before any work.
 No server, GPU or network is used.
 """
 
@@ -77,6 +77,11 @@ def run_demo(out_dir: Path, quick: bool = False, spawn: bool = False, connect: s
              seed: int = 0, progress: bool = True) -> int:
     """Run the demo (see the module docstring) and return its exit code."""
     out_dir = _prepare(Path(out_dir))
+    if connect:
+        import os
+
+        # An unreachable viewer is reported below in one line; the SDK's retry log is noise.
+        os.environ.setdefault("RUST_LOG", "off")
     from datagen.demo.report import write_report
     from datagen.viz.blueprint import demo_blueprint
     from datagen.viz.recording import close_recording, open_recording
@@ -92,7 +97,7 @@ def run_demo(out_dir: Path, quick: bool = False, spawn: bool = False, connect: s
         run_step(ctx, name, title, fn, needs)
     closing = close_recording(stream)
     if closing:
-        notes.append(closing)
+        notes.append(f"--connect {connect}: {closing}")
     total = time.perf_counter() - start
     report = write_report(ctx, total, notes)
     failed = [r for r in ctx.results if not r.ok]
@@ -101,7 +106,7 @@ def run_demo(out_dir: Path, quick: bool = False, spawn: bool = False, connect: s
     if failed:
         print("did not run: " + "; ".join(f"{r.title} ({r.status}: {r.error})" for r in failed), flush=True)
         return 1
-    if note:
-        print(f"trunklab demo: error: {note}", flush=True)
+    if note or closing:
+        print(f"trunklab demo: error: {notes[-1]}", flush=True)
         return 2
     return 0
