@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -59,11 +60,12 @@ def default_time_step(trunk: ElephantTrunk, record_hz: float = 100.0,
     return period / math.ceil(period / bound)
 
 
-def _equilibria(trunk: ElephantTrunk, first_tensions: np.ndarray) -> np.ndarray:
-    out = np.empty((first_tensions.shape[0], trunk.n_nodes, 3))
-    cache: dict[bytes, np.ndarray] = {}
+def _equilibria(trunks: list, first_tensions: np.ndarray) -> np.ndarray:
+    out = np.empty((first_tensions.shape[0], trunks[0].n_nodes, 3))
+    cache: dict[tuple, np.ndarray] = {}
     for b, tens in enumerate(first_tensions):
-        key = tens.tobytes()
+        trunk = trunks[b % len(trunks)]
+        key = (id(trunk), tens.tobytes())
         if key not in cache:
             cache[key] = static_equilibrium(trunk.rod_system, tens,
                                             rest_positions_m=trunk.rest_positions_m)
@@ -71,8 +73,26 @@ def _equilibria(trunk: ElephantTrunk, first_tensions: np.ndarray) -> np.ndarray:
     return out
 
 
+def _as_trunks(trunk, batch_hint: int | None) -> list:
+    """One trunk for the whole batch, or one per batch member sharing one geometry."""
+    if isinstance(trunk, ElephantTrunk):
+        return [trunk]
+    trunks = list(trunk)
+    if not trunks or not all(isinstance(t, ElephantTrunk) for t in trunks):
+        raise InputError("trunk must be an ElephantTrunk or a sequence of them")
+    first = trunks[0].topology
+    for t in trunks[1:]:
+        if not (np.array_equal(t.topology.rod_rest_length_m, first.rod_rest_length_m)
+                and np.array_equal(t.topology.node_mass_kg, first.node_mass_kg)
+                and t.baseline_drag_per_s == trunks[0].baseline_drag_per_s):
+            raise InputError("trunks batched together must share geometry, masses and drag")
+    if batch_hint is not None and len(trunks) != batch_hint:
+        raise InputError(f"{len(trunks)} trunks for a batch of {batch_hint}")
+    return trunks
+
+
 def simulate_batch(
-    trunk: ElephantTrunk,
+    trunk: "ElephantTrunk | Sequence[ElephantTrunk]",
     segment_forces: np.ndarray | None,
     duration_s: float,
     dt_s: float | None = None,
@@ -83,14 +103,22 @@ def simulate_batch(
     initial_velocities_m_s: np.ndarray | None = None,
     progress: bool = False,
 ) -> BatchTrajectory:
-    """Simulate B trunks for ``duration_s`` seconds; see the module docstring."""
+    """Simulate B trunks for ``duration_s`` seconds; see the module docstring.
+
+    ``trunk`` may be one model for the whole batch or a sequence of B models that share
+    the geometry (for example one per effect strength of a sweep): their stiffness and
+    damping then differ per batch member and the step is the smallest stable one.
+    """
+    n_given = None if isinstance(trunk, ElephantTrunk) else len(trunk)
+    trunks = _as_trunks(trunk, None)
+    trunk = trunks[0]
     if rod_tensions_N is None:
         if segment_forces is None:
             raise InputError("give segment_forces (B, n_ctrl, 9, 3) or rod_tensions_N")
         f = np.asarray(segment_forces, dtype=float)
         if f.ndim != 4:
             raise InputError(f"segment_forces must be (B, n_ctrl, 9, 3), got shape {f.shape}")
-        controls = trunk.rod_tensions(f)  # (B, n_ctrl, R), clipped tension-only
+        controls = trunk.rod_tensions(f)  # (B, n_ctrl, R), clipped; the force map is shared
     else:
         controls = np.asarray(rod_tensions_N, dtype=float)
         if controls.ndim != 3 or controls.shape[2] != trunk.topology.n_rods:
@@ -100,15 +128,17 @@ def simulate_batch(
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"duration_s must be > 0, got {duration_s!r}")
     batch, n_ctrl, _ = controls.shape
+    if n_given is not None and n_given != batch:
+        raise InputError(f"{n_given} trunks for a batch of {batch}")
     system = trunk.rod_system
-    dt = default_time_step(trunk, record_hz, control_hz) if dt_s is None else float(dt_s)
+    dt = min(default_time_step(t, record_hz, control_hz) for t in trunks) if dt_s is None else float(dt_s)
     if not dt > 0:
         raise InputError(f"dt_s must be > 0, got {dt_s!r}")
     n_steps = int(round(duration_s / dt))
     steps_per_record = max(1, int(round(1.0 / (record_hz * dt))))
     steps_per_control = max(1, int(round(1.0 / (control_hz * dt))))
 
-    x0 = _equilibria(trunk, controls[:, 0]) if initial_positions_m is None else \
+    x0 = _equilibria(trunks, controls[:, 0]) if initial_positions_m is None else \
         np.broadcast_to(np.asarray(initial_positions_m, float), (batch, trunk.n_nodes, 3))
     # Internal layout (node, xyz, batch): rod end gathers are contiguous row takes.
     x = np.array(np.transpose(x0, (1, 2, 0)), order="C")  # a writable copy
@@ -122,7 +152,11 @@ def simulate_batch(
     rec_tension_idx = np.empty(n_rec, dtype=np.int64)
     rec_x[0], rec_v[0], rec_tension_idx[0] = x, v, 0
 
-    accelerations = BatchKernel(system, batch)
+    per_member = None
+    if len(trunks) > 1:
+        per_member = (np.stack([t.rod_stiffness_N_m for t in trunks], axis=1),
+                      np.stack([t.rod_damping_N_s_m for t in trunks], axis=1))
+    accelerations = BatchKernel(system, batch, per_member)
     active = ctrl_T[0]
     acc = accelerations(x, v, active)
     half = 0.5 * dt

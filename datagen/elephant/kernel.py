@@ -18,14 +18,17 @@ from datagen.elephant.rods import RodSystem
 class BatchKernel:
     """Accelerations of a batch of identical rod systems, with reusable work arrays."""
 
-    def __init__(self, system: RodSystem, batch: int):
+    def __init__(self, system: RodSystem, batch: int, per_member=None):
+        """``per_member``: optional (stiffness (R, B), damping (R, B)) overriding the system's."""
         n_rods, n_nodes = system.n_rods, system.n_nodes
         self.i = np.ascontiguousarray(system.rods[:, 0])
         self.j = np.ascontiguousarray(system.rods[:, 1])
         self.k = system.stiffness_N_m[:, None]
-        self.rest = system.rest_length_m[:, None]
         self.c = system.damping_N_s_m[:, None]
-        self.damped = bool(np.any(system.damping_N_s_m))
+        if per_member is not None:
+            self.k, self.c = (np.asarray(a, dtype=float) for a in per_member)
+        self.rest = system.rest_length_m[:, None]
+        self.damped = bool(np.any(self.c))
         inv_m = system.inverse_mass_free[:, None, None]
         free = (inv_m > 0).astype(float)
         self.inv_m = inv_m

@@ -82,3 +82,15 @@ def test_batch_members_are_independent(trunk, reach):
     batch = simulate_batch(trunk, np.concatenate([rest, reach, 2 * rest]), 0.1)
     alone = simulate_batch(trunk, reach, 0.1)
     assert np.array_equal(batch.positions_m[1], alone.positions_m[0])
+
+
+def test_batch_of_different_trunks_matches_separate_runs(reach):
+    from datagen.effects.base import make_effect
+
+    soft = ElephantTrunk(effects=(make_effect("stiffness_gradient", 0.3),))
+    stiff = ElephantTrunk()
+    dt = min(default_time_step(soft), default_time_step(stiff))
+    both = simulate_batch([stiff, soft], np.repeat(reach, 2, axis=0), 0.1, dt_s=dt)
+    for b, trunk in enumerate((stiff, soft)):
+        alone = simulate_batch(trunk, reach, 0.1, dt_s=dt)
+        assert np.allclose(both.positions_m[b], alone.positions_m[0], atol=1e-12)
