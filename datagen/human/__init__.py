@@ -7,11 +7,14 @@ from datagen.human.model import HumanResponse, HumanTrunk
 from datagen.human.parameters import TrunkParameters
 
 
-def calibrated_parameters(subject: str, mode: str = "per_subject") -> TrunkParameters:
-    """The calibrated :class:`TrunkParameters` of a Table-1 subject (computed once, cached)."""
+def calibrated_parameters(subject: str, mode: str = "per_subject", force_max_N: float | None = None) -> TrunkParameters:
+    """The calibrated :class:`TrunkParameters` of a Table-1 subject (computed once, cached).
+
+    ``mode="per_load_case"`` needs ``force_max_N`` (90, 100 or 120).
+    """
     from datagen.human.calibration import calibrated_parameters as _calibrated
 
-    return _calibrated(subject, mode)
+    return _calibrated(subject, mode, force_max_N)
 
 
 __all__ = [

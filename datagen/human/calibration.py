@@ -64,11 +64,24 @@ def _params(x) -> TrunkParameters:
                            damping_ratio=float(x[2]))
 
 
+_TARGET_COLUMNS = ("force_max_N", "overshoot_d0_mm", "wn_Hz", "damping_ratio")
+
+
 def fit_parameters(anthropometry: Anthropometry, rows, rise_time_s=DEFAULT_RISE_TIME_S) -> TrunkParameters:
-    """Least-squares fit of one parameter set to ``rows`` (dicts with Table-2 columns)."""
-    rows = list(rows)
-    if not rows:
+    """Least-squares fit of one parameter set to ``rows`` (dicts with Table-2 columns).
+
+    Fits are memoised on their targets, so the CLI report and :func:`calibrated_parameters`
+    share them.
+    """
+    targets = tuple(tuple(float(r[c]) for c in _TARGET_COLUMNS) for r in rows)
+    if not targets:
         raise InputError("calibration: no consistent rows to fit")
+    return _fit(anthropometry, targets, float(rise_time_s))
+
+
+@lru_cache(maxsize=64)
+def _fit(anthropometry: Anthropometry, targets: tuple, rise_time_s: float) -> TrunkParameters:
+    rows = [dict(zip(_TARGET_COLUMNS, t)) for t in targets]
 
     def residuals(x):
         params = _params(x)

@@ -69,7 +69,7 @@ def ritz_modes(anthropometry: Anthropometry, stiffness_scale: float, n_modes: in
     family = stiffness_family_basis(anthropometry)
     reduced = family.rigid_reduced + stiffness_scale * family.soft_reduced
     reduced = 0.5 * (reduced + reduced.T)
-    eigenvalues, vectors = sla.eigh(reduced)
+    eigenvalues, vectors = sla.eigh(reduced, subset_by_index=[0, n_modes - 1], driver="evr")
     t8 = family.t8_row @ vectors[:, :n_modes]
     flexibility = family.t8_row @ np.linalg.solve(reduced, family.t8_row)
     sign = np.where(t8 < 0, -1.0, 1.0)
