@@ -1,0 +1,204 @@
+"""Sweep throughput, measured side by side: in-process, a local pool of 2 processes and a
+2-worker Dask ``LocalCluster``, for both models, plus Parquet write throughput.
+
+``run(quick) -> dict``. Each figure is the median wall time over repeats of a whole
+``run_sweep`` (sampling, simulation, atomic shard writes, dataset card) into a fresh
+directory; engines run the same definition one after the other in this process, and their
+content hashes must agree. Human samples are subjects with 3 force levels each, T8 series
+kept (2 s at 2 kHz, the model's calibration not called); elephant samples are one 2 s reach
+each on the uniform 1e6 Pa trunk. Scaling efficiency is (t_1 / t_2) / 2. The 1-minute load
+average is recorded before and after: on a shared machine, other work changes the figures.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+HUMAN = """
+[sweep]
+model = "human"
+n_samples = {n}
+seed = {seed}
+shard_size = {shard}
+[base]
+subject = "P1"
+calibrated = false
+[parameters.height_cm]
+dist = "normal"
+mean = 175.0
+std = 7.0
+[parameters.bmi_kg_per_m2]
+dist = "uniform"
+lo = 19.0
+hi = 28.0
+[parameters.stiffness_scale]
+dist = "lognormal"
+median = 1.8
+sigma = 0.2
+[parameters.damping_ratio]
+dist = "uniform"
+lo = 0.15
+hi = 0.35
+[task]
+force_levels_N = [90.0, 100.0, 120.0]
+[outputs]
+series = ["t8_displacement_mm"]
+"""
+
+ELEPHANT = """
+[sweep]
+model = "elephant"
+n_samples = {n}
+seed = {seed}
+shard_size = {shard}
+[parameters.bend_force_base_N]
+dist = "uniform"
+lo = -600.0
+hi = 600.0
+[parameters.bend_force_tip_N]
+dist = "uniform"
+lo = -600.0
+hi = 600.0
+[parameters.radial_force_N]
+dist = "uniform"
+lo = 0.0
+hi = 1200.0
+[task]
+duration_s = 2.0
+[[task.stiffness_cases]]
+name = "uniform"
+youngs_modulus_Pa = 1.0e6
+"""
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process and of its reaped children (the pool's workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _timed_runs(text: str, n: int, shard: int, seeds: list[int], root: Path, **engine):
+    """Median wall and CPU seconds of whole sweeps, after one untimed warm-up run (imports,
+    first-call caches, Dask workers loading the model code). Every run draws its own samples
+    (its own seed): the human model caches modes per subject, and the pool's forked workers
+    inherit that cache, so repeated subjects would time cache hits."""
+    from sweeps.runner import run_sweep
+
+    walls, cpus = [], []
+    for k, seed in enumerate(seeds):
+        definition = root / f"def-{seed}.toml"
+        definition.write_text(textwrap.dedent(text.format(n=n, shard=shard, seed=seed)))
+        start, cpu = time.perf_counter(), _cpu_seconds()
+        run_sweep(definition, root / f"db-{seed}", progress=False, **engine)
+        if k:  # the first run is the warm-up
+            walls.append(time.perf_counter() - start)
+            cpus.append(_cpu_seconds() - cpu)
+    return statistics.median(walls), statistics.median(cpus)
+
+
+def _same_data_on_every_engine(text: str, root: Path, cluster) -> bool:
+    from datagen.io import content_sha256
+    from sweeps.runner import run_sweep
+
+    definition = root / "determinism.toml"
+    definition.write_text(textwrap.dedent(text.format(n=4, shard=1, seed=12345)))
+    engines = ({"workers": 1}, {"workers": 2}, {"scheduler": cluster.scheduler_address})
+    digests = {content_sha256(run_sweep(definition, root / f"same-{i}", progress=False, **e))
+               for i, e in enumerate(engines)}
+    return len(digests) == 1
+
+
+def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
+    root = root / name
+    root.mkdir()
+    seeds = [[1000 * e + k for k in range(repeats + 1)] for e in (1, 2, 3)]
+    t1, cpu1 = _timed_runs(text, n, shard, seeds[0], root, workers=1)
+    t2, cpu2 = _timed_runs(text, n, shard, seeds[1], root, workers=2)
+    td, _ = _timed_runs(text, n, shard, seeds[2], root, scheduler=cluster.scheduler_address)
+    return {
+        # CPU seconds per sample do not depend on other load; 2 / cpu is what two idle
+        # cores would give at perfect scaling.
+        "cpu_seconds_per_sample_1_worker": cpu1 / n,
+        "cpu_seconds_per_sample_pool_2_workers": cpu2 / n,
+        "n_samples": n, "shard_size": shard, "repeats": repeats,
+        "seconds_1_worker": t1, "seconds_pool_2_workers": t2, "seconds_dask_2_workers": td,
+        "samples_per_s_1_worker": n / t1, "samples_per_s_pool_2_workers": n / t2,
+        "samples_per_s_dask_2_workers": n / td,
+        "scaling_efficiency_1_to_2": (t1 / t2) / 2.0,
+        "dask_vs_pool_time_ratio": td / t2,
+        "same_content_sha256_all_engines": _same_data_on_every_engine(text, root, cluster),
+    }
+
+
+def parquet_write(quick: bool) -> dict:
+    """MB/s of atomic zstd shard writes of 4000-sample float32 series (uncompressed MB)."""
+    import numpy as np
+    import pyarrow as pa
+
+    from datagen.io.shards import write_shard
+
+    n_rows = 500 if quick else 2000
+    rng = np.random.default_rng(0)
+    # A smooth damped response plus noise: compressible like real series, not like zeros.
+    t = np.arange(4000) / 2000.0
+    base = 1.0 - np.exp(-2.0 * t) * np.cos(15.0 * t)
+    values = (base[None, :] * rng.uniform(10, 50, (n_rows, 1))
+              + rng.normal(0, 1e-3, (n_rows, 4000))).astype(np.float32)
+    table = pa.table({"sample_id": np.arange(n_rows),
+                      "t8_displacement_mm": pa.FixedSizeListArray.from_arrays(
+                          pa.array(values.ravel()), 4000)})
+    raw_mb = values.nbytes / 1e6
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(3):
+            start = time.perf_counter()
+            size = write_shard(table, Path(tmp) / f"part-{k:05d}.parquet")
+            times.append(time.perf_counter() - start)
+    seconds = statistics.median(times)
+    return {"rows": n_rows, "uncompressed_MB": raw_mb, "file_MB": size / 1e6,
+            "seconds": seconds, "MB_per_s": raw_mb / seconds}
+
+
+def run(quick: bool = True) -> dict:
+    from distributed import LocalCluster
+
+    n_human, n_elephant, repeats = (8, 8, 1) if quick else (24, 24, 3)
+    load_before = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as tmp, LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=40,
+    ) as cluster:
+        root = Path(tmp)
+        human = _model_figures("human", HUMAN, n_human, max(1, n_human // 4), repeats, root, cluster)
+        # Reaches batch within a shard: two shards, one per worker, keep the batches large.
+        elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // 2), repeats,
+                                  root, cluster)
+    return {
+        "sweep_throughput": {
+            "human_subjects_per_s_2_workers": human["samples_per_s_pool_2_workers"],
+            "elephant_reaches_per_s_2_workers": elephant["samples_per_s_pool_2_workers"],
+            "human_subjects_per_s_2_idle_cores_from_cpu_time":
+                2.0 / human["cpu_seconds_per_sample_1_worker"],
+            "elephant_reaches_per_s_2_idle_cores_from_cpu_time":
+                2.0 / elephant["cpu_seconds_per_sample_1_worker"],
+            "targets": {"human_subjects_per_s": 40, "elephant_reaches_per_s": 2,
+                        "scaling_efficiency": 0.8, "dask_vs_pool_time_ratio_max": 1.15},
+        },
+        "human": human,
+        "elephant": elephant,
+        "parquet_write": parquet_write(quick),
+        "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
+        "usable_cores": len(os.sched_getaffinity(0)),
+    }
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+
+    print(json.dumps(run(quick="--full" not in sys.argv), indent=2))
