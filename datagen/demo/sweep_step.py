@@ -7,12 +7,14 @@ for ``model`` (``sweeps/quickstart*.toml`` whose ``[sweep] model`` matches) into
 ``ctx.artifacts["db_<model>"]``. The demo runs a copy of the definition with ``n_samples``
 set to ``DEMO_SAMPLES`` (enough samples that the surrogate's split by ``sample_id`` leaves
 training, validation and test samples; fewer with ``--quick``). The copy is written to
-``DIR/definitions/``, so the database's provenance names the definition that actually ran.
+``DIR/definitions/`` and beside the database as ``definition.toml``, so the database's
+provenance names the definition that actually ran and its physics can be rerun.
 """
 
 from __future__ import annotations
 
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -100,6 +102,9 @@ def sweep_step(model: str):
         definition = demo_copy(quickstart_definition(model), n_samples, ctx.out_dir)
         db = run_sweep(definition, ctx.out_dir / "db" / model, workers=default_workers(),
                        progress=ctx.progress)
+        # Keep the definition beside the database, where the surrogate evaluation looks for it
+        # to rerun the physics on held-out rows (the database's provenance holds its hash).
+        shutil.copyfile(definition, db / "definition.toml")
         ctx.artifacts[f"db_{model}"] = db
         ids, inputs, outputs, swept = per_sample_columns(db)
         if len(ids) == 0:
