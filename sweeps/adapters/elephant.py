@@ -10,11 +10,8 @@ sample at a time so that only the bad sample becomes a ``failed`` row.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from datagen.errors import InputError
 from datagen.io.schema import TableLayout
 from sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
 from sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
