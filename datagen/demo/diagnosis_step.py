@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from datagen.demo.report import MARKDOWN_KEY
 from datagen.demo.steps import DemoContext
 
 # Strengths well inside each effect's documented range, strong enough to be material.
@@ -91,7 +92,18 @@ def diagnosis_step(model: str):
             if (folder / name).is_file():
                 ctx.figures.append((f"{model} diagnosis: {caption}", folder / name))
         merged = _merge_recording(ctx, folder / "diagnosis.rrd")
+        true_strength = truth.get("strength")
+        fmt = lambda x: "-" if x is None else f"{x:.4g}"  # noqa: E731
+        table = [
+            f"Planted: `{HIDDEN[model]}`; found: `{report.get('missing_effect')}`"
+            + (f" at strength {fmt(with_effect.get('strength'))} (95% CI {fmt((with_effect.get('ci95') or [None])[0])}"
+               f" to {fmt((with_effect.get('ci95') or [None, None])[1])}; true {fmt(true_strength)})" if with_effect else ""),
+            "", "| relative RMS error | baseline | with the found effect |", "|---|---|---|",
+            f"| fitted trials | {fmt(before)} | {fmt(after)} |",
+            f"| held-out trials | {fmt(report['baseline'].get('heldout_error'))} | {fmt(with_effect.get('heldout_error'))} |",
+        ]
         return {
+            MARKDOWN_KEY: table,
             "hidden": HIDDEN[model],
             "truth_file": str(truth_path(measurements)),
             "truth": truth.get("hidden", truth.get("effect")),

@@ -2,7 +2,8 @@
 
 Contract: ``write_report(ctx, total_seconds, notes)`` writes a markdown report that lists every
 step with its status and time, the figures each step saved (linked relative to DIR, so the
-folder can be moved), the key numbers of each step, and, for a failed or skipped step, why.
+folder can be moved), the key numbers of each step (and any comparison table a step gives
+under ``MARKDOWN_KEY``), and, for a failed or skipped step, why.
 ``demo.json`` holds the same step records for scripts. Both are written whatever happened.
 """
 
@@ -15,6 +16,10 @@ import platform
 from pathlib import Path
 
 from datagen.demo.steps import DemoContext
+
+# A step's summary may carry ready-made markdown lines (a comparison table) under this key;
+# they go into report.md only, not into demo.json.
+MARKDOWN_KEY = "_markdown"
 
 
 def _jsonable(value):
@@ -31,13 +36,15 @@ def _jsonable(value):
     return value
 
 
-def _fmt(value) -> str:
+def _fmt(value, root: Path | None = None) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, dict):
-        return ", ".join(f"{k}: {_fmt(v)}" for k, v in value.items())
+        return ", ".join(f"{k}: {_fmt(v, root)}" for k, v in value.items())
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+        return "[" + ", ".join(_fmt(v, root) for v in value) + "]"
+    if root is not None and isinstance(value, str) and value.startswith(str(root)):
+        return _relative(Path(value), root)  # paths inside DIR stay valid when DIR moves
     return str(value)
 
 
@@ -72,11 +79,16 @@ def render_markdown(ctx: DemoContext, total_seconds: float, notes: list[str]) ->
             if result.detail:
                 lines += ["", "```", result.detail.rstrip(), "```"]
             continue
+        markdown = result.summary.get(MARKDOWN_KEY)
+        if markdown:
+            lines += [*markdown, ""]
         for key, value in result.summary.items():
+            if key == MARKDOWN_KEY:
+                continue
             if isinstance(value, dict) and len(value) > 12:
                 value = f"({len(value)} entries, see demo.json)"
             if value is not None:
-                lines.append(f"- {key}: {_fmt(value)}")
+                lines.append(f"- {key}: {_fmt(value, ctx.out_dir)}")
     if ctx.figures:
         lines += ["", "## Figures", ""]
         for caption, path in ctx.figures:
@@ -89,7 +101,7 @@ def write_report(ctx: DemoContext, total_seconds: float, notes: list[str]) -> Pa
     report.write_text(render_markdown(ctx, total_seconds, notes))
     records = [
         {"name": r.name, "title": r.title, "status": r.status, "seconds": r.seconds,
-         "summary": r.summary, "error": r.error}
+         "summary": {k: v for k, v in r.summary.items() if k != MARKDOWN_KEY}, "error": r.error}
         for r in ctx.results
     ]
     payload = {"quick": ctx.quick, "seed": ctx.seed, "total_seconds": total_seconds,

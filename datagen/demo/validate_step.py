@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from datagen.demo.report import MARKDOWN_KEY
 from datagen.demo.steps import DemoContext
 
 ELEPHANT_TRIALS = {"quick": 4, "full": 12}
@@ -98,6 +99,26 @@ def _quick_human(ctx: DemoContext, out: Path) -> dict:
     return payload
 
 
+def _rows_table(rows: list[dict]) -> list[str]:
+    """Markdown: each Table-2 row against the calibrated model (table / model, relative error)."""
+    if not rows:
+        return []
+    names = list(rows[0]["measured"])
+    lines = ["| subject | F (N) | row consistent | " + " | ".join(f"{n}: table / model (rel. error)" for n in names) + " |",
+             "|---|---|---|" + "---|" * len(names)]
+    for row in rows:
+        cells = []
+        for name in names:
+            measured = row["measured"][name]
+            if row.get("simulated") is None:
+                cells.append(f"{measured:.4g} / -")
+            else:
+                cells.append(f"{measured:.4g} / {row['simulated'][name]:.4g} ({row['rel_error'][name]:+.1%})")
+        lines.append(f"| {row.get('subject', QUICK_SUBJECT)} | {row['force_max_N']:g} | "
+                     f"{'yes' if row['consistent'] else 'no (not scored)'} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def validate_human_step(ctx: DemoContext) -> dict:
     if ctx.quick:
         out = ctx.out_dir / "validation" / "human_p1_vs_table2.json"
@@ -109,7 +130,23 @@ def validate_human_step(ctx: DemoContext) -> dict:
 
         calibrated_parameters(QUICK_SUBJECT)  # warm the in-process cache the later steps use
     ctx.artifacts["calibration"] = payload
-    return {"json": str(out), **_headline(payload)}
+    rows = payload["rows"] if ctx.quick else payload["per_subject"]["rows"]
+    caption = ("Subject P1, calibrated once to its Table-2 rows:" if ctx.quick else
+               "Each subject calibrated to its consistent Table-2 rows (per-load-case fits in the JSON):")
+    return {"json": str(out), MARKDOWN_KEY: [caption, "", *_rows_table(rows)], **_headline(payload)}
+
+
+# Seed 001's published reconstruction errors (B: bending, BE: bending and extension).
+PAPER_ELEPHANT = {"tip_rmae_B": 4.52, "tip_rmae_BE": 5.23, "tip_mae_m_B": 0.0365, "tip_mae_m_BE": 0.0411}
+
+
+def _paper_table(errors: dict) -> list[str]:
+    lines = ["| figure | this run | seed 001 |", "|---|---|---|"]
+    for key, paper in PAPER_ELEPHANT.items():
+        ours = errors.get(key)
+        unit = " %" if "rmae" in key else " m"
+        lines.append(f"| {key} | {'-' if ours is None else format(ours, '.4g') + unit} | {paper:g}{unit} |")
+    return lines
 
 
 def validate_elephant_step(ctx: DemoContext) -> dict:
@@ -118,4 +155,6 @@ def validate_elephant_step(ctx: DemoContext) -> dict:
     payload = _run_command(["elephant", "reproduce", "--trials", str(trials), "--seed", str(ctx.seed),
                             "--json", str(out)], out)
     ctx.artifacts["elephant_reproduce"] = payload
-    return {"json": str(out), **_headline(payload)}
+    table = _paper_table(payload.get("errors", {}) if isinstance(payload.get("errors"), dict) else {})
+    return {"json": str(out), MARKDOWN_KEY: ["Stereotypical laws on synthetic trials against the paper:", "", *table],
+            **_headline(payload)}
