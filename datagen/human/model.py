@@ -140,11 +140,11 @@ class HumanTrunk:
             context = HumanEffectContext(modes.static_t8_stiffness_N_per_m)
 
             def t8_force(u, v):
-                total = [np.zeros_like(u), np.zeros_like(u), np.zeros_like(u)]
-                for effect in active:
-                    for i, part in enumerate(effect.t8_force(u, v, context)):
-                        total[i] = total[i] + part
-                return tuple(total)
+                force, d_du, d_dv = active[0].t8_force(u, v, context)
+                for effect in active[1:]:
+                    f, fu, fv = effect.t8_force(u, v, context)
+                    force, d_du, d_dv = force + f, d_du + fu, d_dv + fv
+                return force, d_du, d_dv
 
             q, net = modal_newmark_t8_nonlinear(modes.omega_rad_s, self.modal_damping_ratios, phi_t8,
                                                 np.atleast_2d(force), dt_s, t8_force, self.residual_flexibility)

@@ -30,37 +30,41 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     force = np.atleast_2d(np.asarray(force_N, float))
     h = dt_s
     k_eff = omega**2 + 2.0 * c / h + 4.0 / h**2
-    gain = np.sum(phi * phi / k_eff)  # T8 displacement per newton within one step
+    # The Newmark predictor q_free = (m(4/h² q + 4/h v + a) + c(2/h q + v)) / k_eff, with its
+    # coefficients folded once; the load enters as net·φ/k_eff.
+    from_q, from_v, from_a = (4.0 / h**2 + 2.0 * c / h) / k_eff, (4.0 / h + c) / k_eff, 1.0 / k_eff
+    load_shape = phi / k_eff
+    # T8 displacement per newton of net force within one step: modal part plus residual.
+    gain = float(np.sum(phi * load_shape)) + residual_flexibility
     n_batch, n_t = force.shape
     q = np.zeros((n_batch, len(omega)))
     v = np.zeros_like(q)
     f_nl, _, _ = t8_force(np.zeros(n_batch), np.zeros(n_batch))
-    a = (force[:, 0] - f_nl)[:, None] * phi
-    out = np.zeros((n_batch, len(omega), n_t))
-    net = np.zeros((n_batch, n_t))
-    net[:, 0] = force[:, 0] - f_nl
-    gain = gain + residual_flexibility
+    net = np.zeros((n_t, n_batch))
+    net[0] = force[:, 0] - f_nl
+    a = net[0][:, None] * phi
+    out = np.zeros((n_t, n_batch, len(omega)))
     u_t8, v_t8 = np.zeros(n_batch), np.zeros(n_batch)
+    two_over_h = 2.0 / h
     for n in range(1, n_t):
-        rhs = (4.0 / h**2) * q + (4.0 / h) * v + a + c * ((2.0 / h) * q + v)
-        q_free = rhs / k_eff
+        q_free = q * from_q + v * from_v + a * from_a
         u_free = q_free @ phi
-        u = u_free + gain * (force[:, n] - f_nl)  # start from the last step's force
+        f_ext = force[:, n]
+        u = u_free + gain * net[n - 1]  # start from the last step's net force
         for _ in range(_NEWTON_MAX_ITERATIONS):
-            vel = (2.0 / h) * (u - u_t8) - v_t8
+            vel = two_over_h * (u - u_t8) - v_t8
             f_nl, df_du, df_dv = t8_force(u, vel)
-            residual = u - u_free - gain * (force[:, n] - f_nl)
-            step = residual / (1.0 + gain * (df_du + (2.0 / h) * df_dv))
+            step = (u - u_free - gain * (f_ext - f_nl)) / (1.0 + gain * (df_du + two_over_h * df_dv))
             u = u - step
-            if np.all(np.abs(step) < _NEWTON_TOLERANCE_M):
+            if np.max(np.abs(step)) < _NEWTON_TOLERANCE_M:
                 break
-        vel = (2.0 / h) * (u - u_t8) - v_t8
-        f_nl, _, _ = t8_force(u, vel)
-        net[:, n] = force[:, n] - f_nl
-        q_new = q_free + net[:, n][:, None] * (phi / k_eff)
-        v_new = (2.0 / h) * (q_new - q) - v
-        a = (4.0 / h**2) * (q_new - q) - (4.0 / h) * v - a
-        q, v = q_new, v_new
-        u_t8, v_t8 = u, vel
-        out[:, :, n] = q
-    return out, net
+        # The net force consistent with the converged T8 displacement.
+        net[n] = (u - u_free) / gain
+        q_new = q_free + net[n][:, None] * load_shape
+        dq = q_new - q
+        a = (4.0 / h**2) * dq - (4.0 / h) * v - a
+        v = two_over_h * dq - v
+        q = q_new
+        u_t8, v_t8 = u, two_over_h * (u - u_t8) - v_t8
+        out[n] = q
+    return np.moveaxis(out, 0, -1), net.T
