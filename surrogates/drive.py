@@ -51,26 +51,19 @@ def _mae(reached: np.ndarray, desired: np.ndarray) -> list[float]:
     return [float(v) for v in np.nanmean(np.abs(reached - desired), axis=0)]
 
 
-def compare_with_linear_laws(db, surrogate, fractions, truth: Columns, physics,
-                             linear_laws=None, max_trials: int = 48) -> dict:
-    """Per-segment curvature (and length) MAE reached by each force set on held-out trials."""
-    trials = {k: v[:max_trials] for k, v in truth.items()}
-    if linear_laws is None:
-        _, _, train = load_split(db, surrogate.spec, "train", fractions)
-        linear_laws = StereotypicalLawsBaseline().fit(train)
+def _compare(physics, trials: Columns, surrogate, laws) -> dict:
     desired_k, desired_l = trials[CURVATURE], trials[LENGTH]
     sets = {
         "surrogate": surrogate.predict(trials),
-        "linear_laws": linear_laws.forces(trials),
+        "linear_laws": laws.forces(trials),
         "database_forces": {name: trials[name] for name in FORCES},
     }
     result: dict = {"n_trials_driven": int(len(desired_k))}
     for label, forces in sets.items():
         k, length = _reached(physics, trials, forces)
-        failed = ~np.isfinite(k).all(axis=1)
         result[f"curvature_mae_{label}"] = _mae(k, desired_k)
         result[f"length_mae_{label}"] = _mae(length, desired_l)
-        result[f"n_failed_{label}"] = int(failed.sum())
+        result[f"n_failed_{label}"] = int((~np.isfinite(k).all(axis=1)).sum())
     surrogate_mae = np.asarray(result["curvature_mae_surrogate"])
     laws_mae = np.asarray(result["curvature_mae_linear_laws"])
     result["higher_order_helps"] = {
@@ -78,4 +71,35 @@ def compare_with_linear_laws(db, surrogate, fractions, truth: Columns, physics,
         "at_or_below_laws_every_segment": bool(np.all(surrogate_mae <= laws_mae)),
         "mae_ratio_per_segment": [float(v) for v in surrogate_mae / np.maximum(laws_mae, 1e-12)],
     }
+    return result
+
+
+def _one_direction(columns: Columns) -> np.ndarray:
+    """Trials that bend every segment the same way (ΔF_L ≥ 0 throughout), as in the paper."""
+    return np.all(columns[FORCES[0]] >= 0.0, axis=1)
+
+
+def compare_with_linear_laws(db, surrogate, fractions, truth: Columns, physics,
+                             linear_laws=None, max_trials: int = 48) -> dict:
+    """Per-segment curvature (and length) MAE reached by each force set on held-out trials.
+
+    Two comparisons. ``all trials``: the laws fitted on every training trial. ``one_direction``:
+    the curvature in a database is unsigned (the norm of its components, seed 001), so over
+    trials that bend both ways Eq. 12's linear K(ΔF_L) meets a V-shaped relation; the paper's
+    trials bend one way. There the laws are fitted, and both inverses judged, on the trials
+    with ΔF_L ≥ 0 in every segment only; the surrogate is the same network.
+    """
+    trials = {k: v[:max_trials] for k, v in truth.items()}
+    train = None
+    if linear_laws is None:
+        _, _, train = load_split(db, surrogate.spec, "train", fractions)
+        linear_laws = StereotypicalLawsBaseline().fit(train)
+    result = _compare(physics, trials, surrogate, linear_laws)
+    if train is not None:
+        keep_train, keep_test = _one_direction(train), _one_direction(truth)
+        if keep_train.sum() >= 20 and keep_test.any():
+            laws = StereotypicalLawsBaseline().fit({k: v[keep_train] for k, v in train.items()})
+            subset = {k: v[keep_test][:max_trials] for k, v in truth.items()}
+            result["one_direction"] = {"n_train_trials": int(keep_train.sum()),
+                                       **_compare(physics, subset, surrogate, laws)}
     return result
