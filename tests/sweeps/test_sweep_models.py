@@ -131,3 +131,24 @@ def test_elephant_batched_rows_equal_rows_run_alone(tmp_path):
     alone = [adapter.run_shard(definition, [s], task.conditions[:1])[0] for s in task.samples]
     for a, b in zip(together, alone):
         np.testing.assert_allclose(a["tip_x_m"], b["tip_x_m"], rtol=1e-9, atol=1e-12)
+
+
+def test_all_node_field_agrees_with_the_tip_series(tmp_path):
+    text = ELEPHANT.format(bend="400.0") + "[outputs]\nall_nodes = true\n"
+    db = run_sweep(write(tmp_path, "e.toml", text.replace('n_samples = 2', 'n_samples = 1')),
+                   tmp_path / "db", progress=False)
+    row = read_table(db).to_pandas().iloc[0]
+    nodes = np.asarray(row.node_positions_m).reshape(len(row.tip_x_m), 50, 3)
+    # the tip is the centre node (first of five) of the last section
+    np.testing.assert_allclose(nodes[:, 45, 0], row.tip_x_m, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(nodes[:, 45, 2], row.tip_z_m, rtol=1e-6, atol=1e-7)
+
+
+def test_unidentifiable_response_is_a_failed_row_that_keeps_its_series(tmp_path):
+    # At damping ratio 0.97 the step barely overshoots: identification needs two extrema.
+    text = HUMAN.replace("n_samples = 2", "n_samples = 1").replace("lo = 0.2\nhi = 0.3", "lo = 0.96\nhi = 0.98")
+    db = run_sweep(write(tmp_path, "h.toml", text.replace("[60.0, 120.0]", "[100.0]")),
+                   tmp_path / "db", progress=False)
+    row = read_table(db).to_pandas().iloc[0]
+    assert row.status == "failed" and row.reason.startswith("identification")
+    assert np.isnan(row.d0_mm) and np.isfinite(row.t8_displacement_mm).all()
