@@ -46,6 +46,7 @@ def model_info(subject=None, age_y=None, mass_kg=None, height_cm=None, sex="male
         "n_nodes": trunk.n_nodes,
         "n_dof": trunk.n_dof,
         "total_mass_kg": trunk.total_mass_kg,
+        "simulated_mass_kg": trunk.simulated_mass_kg,
         "static_t8_stiffness_N_per_m": trunk.static_t8_stiffness_N_per_m,
         "modes_hz": [float(f) for f in trunk.modes_hz[:10]],
     }

@@ -100,7 +100,13 @@ class HumanTrunk:
 
     @property
     def total_mass_kg(self) -> float:
-        return float(self.structure.node_mass_kg.sum() * self.params.mass_scale)
+        """de Leva mass of the modelled segments (trunk, head and neck), kg, unscaled."""
+        return float(self.structure.node_mass_kg.sum())
+
+    @property
+    def simulated_mass_kg(self) -> float:
+        """The mass the dynamics use: ``mass_scale`` × :attr:`total_mass_kg`."""
+        return self.total_mass_kg * self.params.mass_scale
 
     @property
     def modes_hz(self) -> np.ndarray:
