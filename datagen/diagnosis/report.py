@@ -83,6 +83,29 @@ def _fmt(x, spec=".4g"):
     return "n/a" if x is None else format(x, spec)
 
 
+def _localise_lines(fit: dict, held: dict) -> list[str]:
+    levels = fit.get("per_force_level", []) + held.get("per_force_level", [])
+    if not levels:
+        return ["```", json.dumps(fit, indent=1)[:3000], "```"]
+    lines = ["| force level | relative RMS | chi^2 per sample | gain error (+: softer than model) | peak measured / model (mm) |",
+             "|---|---|---|---|---|"]
+    for p in sorted(levels, key=lambda p: p["force_max_N"]):
+        lines.append(f"| {p['force_max_N']:g} N | {p['relative_rms']:.4f} | {p['chi2_per_sample']:.2f} "
+                     f"| {p['gain_error']:+.4f} | {p['peak_measured_mm']:.2f} / {p['peak_model_mm']:.2f} |")
+    trend = fit.get("trend_gain_error_vs_force", {})
+    windows = fit.get("residual_rms_by_time_window_mm", [])
+    lines += [
+        "",
+        f"- trend of the gain error with force (fitting levels): slope {trend.get('slope', 0):.3g} per N, "
+        f"t = {trend.get('t', 0):.2f} (|t| > 3: the response per newton changes with amplitude, "
+        "so superposition fails)",
+        "- residual RMS by eighth of the record (mm): " + ", ".join(f"{w:.3f}" for w in windows),
+        f"- worst force level: {fit.get('worst_force_level_N', 'n/a')} N; worst time window: "
+        f"{fit.get('worst_time_window', 'n/a')} (0 = start)",
+    ]
+    return lines
+
+
 def render_markdown(report: dict) -> str:
     b, w = report["baseline"], report["with_effect"]
     lines = [
@@ -94,17 +117,18 @@ def render_markdown(report: dict) -> str:
         f"- held-out error: {_fmt(b['heldout_error'])}",
         f"- chi^2/dof: {_fmt(b['chi2_per_dof'], '.3g')} (1 means the misfit is noise)",
         "- parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in b["parameters"].items()),
-        "", "### Where the baseline fails", "", "```",
-        json.dumps(b["localise"], indent=1)[:3000], "```", "",
+        "", "### Where the baseline fails", "",
+        *_localise_lines(b.get("localise", {}), b.get("localise_heldout", {})), "",
         "## Candidate effects (best first)", "",
-        "| effect | score (held-out reduction) | screen nR^2 | strength | 95% CI | held-out error | dAICc | accepted |",
-        "|---|---|---|---|---|---|---|---|",
+        "| effect | score (held-out error reduction) | screen nR^2 | strength | 95% CI | held-out error | held-out excess explained | dAICc | accepted |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in report["ranking"]:
         lines.append(
             f"| {r['effect']} | {_fmt(r['score'], '.3f')} | {_fmt(r['screen_score_nR2'], '.3g')} "
             f"| {_fmt(r['strength'])} | [{_fmt(r['ci95'][0], '.3g')}, {_fmt(r['ci95'][1], '.3g')}] "
-            f"| {_fmt(r['heldout_error'])} | {_fmt(r['delta_aicc'], '.1f')} | "
+            f"| {_fmt(r['heldout_error'])} | {_fmt(r.get('heldout_excess_explained'), '.2f')} "
+            f"| {_fmt(r['delta_aicc'], '.1f')} | "
             f"{'yes' if r['accepted'] else 'no: ' + '; '.join(r['rejected_because'])} |"
         )
     lines += ["", "## Decision", ""]

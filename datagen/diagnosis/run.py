@@ -23,10 +23,14 @@ def build_adapter(model: str, measurements_path: str | Path):
         series = load_human_series(measurements_path)
         return HumanDiagnosisModel(series), list(series.warnings)
     if model == "elephant":
-        from datagen.diagnosis.elephant_model import ElephantDiagnosisModel
         from datagen.measurements.elephant_backbone import load_elephant_backbone
 
-        backbone = load_elephant_backbone(measurements_path)
+        backbone = load_elephant_backbone(measurements_path)  # validated even so
+        try:
+            from datagen.diagnosis.elephant_model import ElephantDiagnosisModel
+        except ModuleNotFoundError:
+            raise InputError("diagnose elephant: not available in this build (the backbone file "
+                             "is valid; see docs/diagnosis.md, 'Elephant')") from None
         return ElephantDiagnosisModel(backbone), list(backbone.warnings)
     raise InputError(f"model {model!r}: expected human or elephant")
 

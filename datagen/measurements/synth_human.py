@@ -82,6 +82,7 @@ def synthesize_human(
         }))
     truth = {
         "model": "human", "subject": subject, "seed": seed,
+        "hidden": "none" if hidden is None else f"{hidden.name}={hidden.strength:g}",
         "hidden_effect": None if hidden is None else hidden.name,
         "strength": 0.0 if hidden is None else hidden.strength,
         "parameters": {"stiffness_scale": params.stiffness_scale, "mass_scale": params.mass_scale,

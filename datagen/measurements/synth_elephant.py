@@ -1,0 +1,37 @@
+"""Synthetic elephant backbone measurements with a hidden effect and marker noise.
+
+Reaching trials come from the elephant model's own generator
+(:func:`datagen.elephant.synthetic.generate_reaching_trials`: smooth force programmes of B
+and BE reaches through the rod model, one in three a pure bend), run on a trunk carrying
+the hidden effect. The recorded section centres get i.i.d. Gaussian marker noise of
+``noise.marker_sd_m`` per coordinate (3 mm by default, see :mod:`noise`). The truth
+(effect, strength, noise, seed, intended classes, durations) is returned apart.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from datagen.effects import Effect
+from datagen.measurements.noise import NoiseModel
+from datagen.measurements.schemas import ELEPHANT_BACKBONE
+
+
+def synthesize_elephant(hidden: Effect | None, noise: NoiseModel, seed: int, n_trials: int = 8,
+                        progress: bool = False) -> tuple[pd.DataFrame, dict]:
+    from datagen.elephant.synthetic import generate_reaching_trials
+
+    frame, truth = generate_reaching_trials(
+        n_trials, seed, noise_m=noise.marker_sd_m, effects=() if hidden is None else (hidden,),
+        progress=progress)
+    frame = frame[list(ELEPHANT_BACKBONE.columns)].copy()
+    frame["trial"] = frame["trial"].map(lambda k: f"T{int(k) + 1:02d}")
+    return frame, {
+        "model": "elephant", "seed": seed, "n_trials": n_trials,
+        "hidden": "none" if hidden is None else f"{hidden.name}={hidden.strength:g}",
+        "hidden_effect": None if hidden is None else hidden.name,
+        "strength": 0.0 if hidden is None else hidden.strength,
+        "noise": noise.as_dict(),
+        "intended_class": list(truth.intended_class),
+        "duration_s": [float(d) for d in truth.duration_s],
+    }
