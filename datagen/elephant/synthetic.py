@@ -110,6 +110,8 @@ def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, eff
         raise InputError(f"n_trials must be a positive integer, got {n_trials!r}")
     if not (np.isfinite(noise_m) and noise_m >= 0):
         raise InputError(f"noise_m must be >= 0, got {noise_m!r}")
+    if trunk is not None and effects:
+        raise InputError("give effects or a trunk (built with its effects), not both")
     trunk = trunk or ElephantTrunk(effects=effects)
     rng = np.random.default_rng(seed)
     intended = ["B" if k % 3 == 0 else "BE" for k in range(n_trials)]  # 1:2, as in the paper
