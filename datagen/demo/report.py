@@ -61,15 +61,17 @@ def render_markdown(ctx: DemoContext, total_seconds: float, notes: list[str]) ->
         "# trunklab demo",
         "",
         f"- mode: {'quick' if ctx.quick else 'full'}; seed {ctx.seed}",
-        f"- total time: {total_seconds:.1f} s on {os.cpu_count()} logical CPUs "
+        f"- total time: {total_seconds:.1f} s wall, {sum(r.cpu_seconds for r in ctx.results):.1f} s CPU, "
+        f"on {os.cpu_count()} logical CPUs "
         f"({platform.processor() or platform.machine()}, Python {platform.python_version()})",
         f"- outcome: {'every step ran' if ok else 'SOME STEPS DID NOT RUN (see below)'}",
         "- recording: `demo.rrd` (open it with `trunklab view demo.rrd`)",
         "",
-        "| # | step | status | time (s) |",
-        "|---|---|---|---|",
+        "| # | step | status | wall (s) | CPU (s) |",
+        "|---|---|---|---|---|",
     ]
-    lines += [f"| {i} | {r.title} | {r.status} | {r.seconds:.1f} |" for i, r in enumerate(ctx.results, 1)]
+    lines += [f"| {i} | {r.title} | {r.status} | {r.seconds:.1f} | {r.cpu_seconds:.1f} |"
+              for i, r in enumerate(ctx.results, 1)]
     for note in notes:
         lines += ["", f"> {note}"]
     for result in ctx.results:
@@ -101,6 +103,7 @@ def write_report(ctx: DemoContext, total_seconds: float, notes: list[str]) -> Pa
     report.write_text(render_markdown(ctx, total_seconds, notes))
     records = [
         {"name": r.name, "title": r.title, "status": r.status, "seconds": r.seconds,
+         "cpu_seconds": r.cpu_seconds,
          "summary": {k: v for k, v in r.summary.items() if k != MARKDOWN_KEY}, "error": r.error}
         for r in ctx.results
     ]

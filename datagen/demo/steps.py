@@ -10,6 +10,7 @@ non-zero at the end.
 
 from __future__ import annotations
 
+import os
 import time
 import traceback
 from collections.abc import Callable
@@ -22,10 +23,11 @@ class StepResult:
     name: str
     title: str
     status: str  # "ok" | "failed" | "skipped"
-    seconds: float
+    seconds: float  # wall clock
     summary: dict = field(default_factory=dict)
     error: str | None = None
     detail: str | None = None  # traceback tail of a failure
+    cpu_seconds: float = 0.0  # this process and its finished children (the sweep's workers)
 
     @property
     def ok(self) -> bool:
@@ -65,7 +67,7 @@ def run_step(ctx: DemoContext, name: str, title: str, fn: Callable[[DemoContext]
         ctx.results.append(result)
         return result
     print(f"[{number}] {title}", flush=True)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), _cpu_seconds()
     try:
         summary = fn(ctx) or {}
         result = StepResult(name, title, "ok", time.perf_counter() - start, summary)
@@ -75,7 +77,15 @@ def run_step(ctx: DemoContext, name: str, title: str, fn: Callable[[DemoContext]
                             error=f"{type(exc).__name__}: {exc}".splitlines()[0][:400],
                             detail="".join(frames[-3:])[-2000:])
         print(f"    FAILED: {result.error}", flush=True)
-    else:
-        print(f"    done in {result.seconds:.1f} s", flush=True)
+    result.cpu_seconds = _cpu_seconds() - cpu_start
+    if result.ok:
+        print(f"    done in {result.seconds:.1f} s ({result.cpu_seconds:.1f} s CPU)", flush=True)
     ctx.results.append(result)
     return result
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process and its reaped children: on a shared machine the wall clock
+    measures the neighbours too, CPU time measures the step."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
