@@ -32,12 +32,23 @@ from datagen.human.structure import trunk_modes, trunk_structure
 _PARAMS = TrunkParameters(stiffness_scale=1.9, mass_scale=0.3, damping_ratio=0.25)
 
 
-def _median_ms(fn, repeats: int) -> float:
-    times = []
+_CPU_MS: dict[str, float] = {}
+
+
+def _median_ms(fn, repeats: int, label: str | None = None) -> float:
+    """Median wall time (ms); with ``label``, the median process CPU time is kept as well.
+
+    On a shared machine the CPU time is the better estimate of the uncontended wall time of
+    single-threaded work, so both are reported.
+    """
+    times, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn()
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    if label:
+        _CPU_MS[label] = 1e3 * float(np.median(cpu))
     return 1e3 * float(np.median(times))
 
 
@@ -50,17 +61,18 @@ def run(quick: bool = False) -> dict:
         trunk_modes.cache_clear()
         trunk_modes(subject, _PARAMS.stiffness_scale, 20)
 
-    build_ms = _median_ms(build_and_modes, repeats)
+    build_ms = _median_ms(build_and_modes, repeats, "build_20_modes_ms")
     scales = iter(np.linspace(1.5, 2.5, 10 * repeats))
     trunk_structure(subject)
-    modes_ms = _median_ms(lambda: trunk_modes.__wrapped__(subject, float(next(scales)), 20), repeats)
+    modes_ms = _median_ms(lambda: trunk_modes.__wrapped__(subject, float(next(scales)), 20), repeats,
+                          "modes_cached_topology_ms")
     stiffness_family_basis(subject)
     ritz_ms = _median_ms(lambda: ritz_modes(subject, float(next(scales)), 20), repeats)
 
     t, force = step_force(100.0, duration_s=2.0)
     trunk = HumanTrunk(subject, _PARAMS, n_modes=20)
     modal = trunk.simulate(force).t8_displacement_m  # builds the kernels
-    warm_ms = _median_ms(lambda: trunk.simulate(force), 10 * repeats)
+    warm_ms = _median_ms(lambda: trunk.simulate(force), 10 * repeats, "modal_response_2s_ms")
     cold_ms = _median_ms(lambda: HumanTrunk(subject, _PARAMS, n_modes=20).simulate(force), repeats)
 
     structure = trunk.structure
@@ -73,7 +85,7 @@ def run(quick: bool = False) -> dict:
     def full():
         result["u"] = full_space_newmark(K, C, M, structure.t8_dof, force, t[1] - t[0])[:, structure.t8_dof]
 
-    full_ms = _median_ms(full, full_repeats)
+    full_ms = _median_ms(full, full_repeats, "full_space_2s_ms")
     reference = result["u"]
     error = modal - reference
     return {
@@ -90,8 +102,19 @@ def run(quick: bool = False) -> dict:
         "speedup_modal_cold_vs_full": full_ms / cold_ms,
         "modal_vs_full_rel_rms_error": float(np.sqrt(np.mean(error**2) / np.mean(reference**2))),
         "modal_vs_full_rel_max_error": float(np.max(np.abs(error)) / np.max(np.abs(reference))),
+        "cpu_ms": dict(_CPU_MS),
+        "load_average_1min": _load_average(),
         "targets": {"build_20_modes_ms": 50.0, "modal_response_2s_ms": 1.0, "speedup_modal_vs_full": 50.0},
     }
+
+
+def _load_average() -> float | None:
+    try:
+        import os
+
+        return float(os.getloadavg()[0])
+    except (OSError, AttributeError):
+        return None
 
 
 if __name__ == "__main__":
