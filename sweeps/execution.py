@@ -9,6 +9,7 @@ and the worker count cannot change the data.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -20,8 +21,20 @@ from datagen.io.schema import rows_to_table
 from sweeps.plan import ShardTask
 
 
+def single_threaded_blas():
+    """One BLAS thread while a shard computes. Parallelism belongs to the samples (one per
+    worker): threaded BLAS inside N workers on N cores oversubscribes them, and a threaded
+    reduction may sum in another order, which would make the data depend on the engine."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # without threadpoolctl, BLAS keeps its own setting
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def compute_shard(task: ShardTask) -> tuple[int, pa.Table]:
-    rows = task.adapter.run_shard(task.definition, task.samples, task.conditions)
+    with single_threaded_blas():
+        rows = task.adapter.run_shard(task.definition, task.samples, task.conditions)
     schema = task.adapter.layout(task.definition).arrow_schema()
     return task.index, rows_to_table(rows, schema)
 
