@@ -178,6 +178,10 @@ def _calibrated(subject: str, mode: str, force_max_N: float | None) -> TrunkPara
         rows = [r for r in rows if r["force_max_N"] == force_max_N]
         if not rows:
             raise InputError(f"force_max_N: no Table-2 row for {subject} at {force_max_N!r} N")
+        flags = check_row(rows[0])
+        if flags:
+            what = "; ".join(f"{f['relation']} off by {100 * f['rel_difference']:+.1f}%" for f in flags)
+            raise InputError(f"force_max_N: the {subject} row at {force_max_N:g} N is inconsistent ({what}); not fitted")
     rows = [r for r in rows if not check_row(r)]
     return fit_parameters(anthropometry, rows)
 
