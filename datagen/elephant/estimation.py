@@ -4,7 +4,8 @@ Contract: :func:`estimate_forces(trunk, t_s, positions_m)` returns a :class:`For
 with the per-segment forces (n_t, 9, 3) = (dF_L, F_mL, F_R) that best explain the
 measured node accelerations given the current rod geometry, plus a per-step report
 (relative residual, active bounds, solver status) and a ``failed`` mask. A failed or
-inaccurate solve is flagged, never hidden or silently replaced.
+inaccurate solve is flagged, never hidden or silently replaced (a failed step leaves the
+smoothness anchor f_prev at the last good step).
 
 Why per segment and not per rod: the per-rod forces of the 72 muscle rods are in principle
 identifiable from all 50 nodes' accelerations (the muscle sub-truss has no self-stress
@@ -22,8 +23,10 @@ Each step k solves (the paper's lsqnonlin inside ode45, replaced by a convex pro
 
 r_k = M a_k - F_passive(q_k, v_k) - m g + drag is the force the muscles must supply,
 G_k (135 x 27) maps the per-segment forces through the current rod directions, F0 = m_total
-g, and W = diag(1 / bound) makes the weights dimensionless. The least-squares term enters as
-||R f - Q^T r|| with G = Q R (27 x 27), so the Parameters are small.
+g, and W = diag(1 / bound) makes the weights dimensionless. With G / F0 = Q R, the three
+quadratic terms are folded into one ||R' f - c'||^2 (R' the Cholesky factor of
+R^T R + (lam_T + lam_S) W^2, 27 x 27), so the problem has one atom, one constant matrix
+inequality and two small Parameters.
 
 Differentiation: positions (for the rod geometry), velocities and accelerations come from
 one Savitzky-Golay filter (window 11 samples = 0.11 s at 100 Hz, cubic), which smooths
