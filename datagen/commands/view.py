@@ -40,10 +40,13 @@ def _view(args) -> int:
     if args.summary:
         from datagen.viz.readback import summarize_rrd
 
-        for file in files:
-            print(f"{file}:")
-            for line in summarize_rrd(file):
-                print(f"  {line}")
+        try:
+            for file in files:
+                print(f"{file}:")
+                for line in summarize_rrd(file):
+                    print(f"  {line}")
+        except BrokenPipeError:  # piped into `head`: the reader has all it wanted
+            pass
         return 0
     if args.connect:
         return _send_to_viewer(files, args.connect)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from datagen.demo.report import MARKDOWN_KEY
 from datagen.demo.steps import DemoContext
 
 EPOCHS = {"quick": 40, "full": 150}
@@ -72,7 +73,14 @@ def surrogate_step(name: str, model: str):
                                                                metrics.get("history", {}))))
         if evaluation.get("plot"):
             ctx.figures.append((f"{name}: surrogate against physics (held out)", Path(evaluation["plot"])))
+        heldout = evaluation.get("heldout") or {}
+        scalars = {k: v for k, v in heldout.items() if isinstance(v, (int, float)) and not k.endswith("_p95")}
+        table = [f"Held-out relative errors ({evaluation.get('n_heldout')} rows the network never saw; "
+                 f"mean over rows, 95th percentile beside it):", "",
+                 "| output | relative error | p95 |", "|---|---|---|"]
+        table += [f"| {k} | {v:.3g} | {heldout.get(k + '_p95', float('nan')):.3g} |" for k, v in scalars.items()]
         return {
+            MARKDOWN_KEY: table,
             "checkpoint": str(ckpt),
             "epochs_run": metrics.get("epochs_run"),
             "best_val_loss": metrics.get("best_val_loss"),
