@@ -4,18 +4,19 @@ Contract:
 
 - ``validate_human_step`` compares the calibrated model with Table 2 of seed 000 (the
   subjects' identified step-response parameters, ``datasets/experimental/human_trunk_table2.csv``).
-  The full demo runs ``trunklab calibrate human --table <Table 2> --json OUT`` (both subjects,
-  per load case and per subject). ``--quick`` calibrates subject P1 once (the same cached
-  calibration the sweep, the synthetic measurements and the 3D view reuse), simulates its
-  three load cases, identifies them as the experiment does, and reports the relative error of
-  d0, ω_n and ε against each Table-2 row; rows the table itself contradicts (its relations
-  fail, see ``datagen.human.table.check_row``) are reported, not scored.
+  It calibrates each subject once to its Table-2 rows (both subjects; P1 only with
+  ``--quick``; the cached calibration that the sweep, the synthetic measurements and the 3D
+  view reuse), simulates every load case, identifies the responses as the experiment does,
+  and reports the relative error of d0, ω_n and ε against each row. Rows the table itself
+  contradicts (its relations fail, see ``datagen.human.table.check_row``) are reported, not
+  scored. ``trunklab calibrate human --table FILE`` adds per-load-case fits; the demo leaves
+  them out for time (six more calibrations).
 - ``validate_elephant_step`` runs ``trunklab elephant reproduce --trials N --seed S --json
   OUT`` (the seed-001 pipeline on synthetic trials: force estimation, then the stereotypical
   multilinear laws from shape to force) and reports its errors beside the paper's.
 
-Both go through the same command line a user would type (in this process), so the demo
-checks the documented contracts, not private functions. Outputs go to ``DIR/validation/``.
+The elephant check goes through the command line a user would type (in this process), so
+the demo checks the documented contract. Outputs go to ``DIR/validation/``.
 """
 
 from __future__ import annotations
@@ -65,33 +66,33 @@ def _headline(payload, depth: int = 0) -> dict:
     return flat
 
 
-QUICK_SUBJECT = "P1"
+SUBJECTS = {"quick": ("P1",), "full": ("P1", "P2")}
 # Table-2 columns and the identified feature each is compared with (name, table column, scale to table units).
 _FEATURES = (("d0_mm", "overshoot_d0_mm", "d0_m", 1e3), ("wn_Hz", "wn_Hz", "wn_Hz", 1.0),
              ("damping_ratio", "damping_ratio", "damping_ratio", 1.0))
 
 
-def _quick_human(ctx: DemoContext, out: Path) -> dict:
+def _calibrated_rows(subjects: tuple[str, ...], out: Path) -> dict:
     from datagen.human import calibrated_parameters
     from datagen.human.anthropometry import subject_anthropometry
     from datagen.human.calibration import simulated_features
     from datagen.human.table import check_row, load_table
 
-    params = calibrated_parameters(QUICK_SUBJECT)
-    anthropometry = subject_anthropometry(QUICK_SUBJECT)
-    rows = []
-    for row in load_table(_repo_table()).to_dict("records"):
-        if row["subject"] != QUICK_SUBJECT:
-            continue
-        features = simulated_features(anthropometry, params, float(row["force_max_N"])).as_dict()
-        simulated = {name: features[attr] * scale for name, _, attr, scale in _FEATURES}
-        measured = {name: float(row[column]) for name, column, _, _ in _FEATURES}
-        rows.append({"force_max_N": float(row["force_max_N"]), "consistent": not check_row(row),
-                     "measured": measured, "simulated": simulated,
-                     "rel_error": {k: simulated[k] / measured[k] - 1.0 for k in simulated}})
+    rows, parameters = [], {}
+    table = load_table(_repo_table()).to_dict("records")
+    for subject in subjects:
+        params = calibrated_parameters(subject)
+        parameters[subject] = params.__dict__.copy()
+        anthropometry = subject_anthropometry(subject)
+        for row in (r for r in table if r["subject"] == subject):
+            features = simulated_features(anthropometry, params, float(row["force_max_N"])).as_dict()
+            simulated = {name: features[attr] * scale for name, _, attr, scale in _FEATURES}
+            measured = {name: float(row[column]) for name, column, _, _ in _FEATURES}
+            rows.append({"subject": subject, "force_max_N": float(row["force_max_N"]),
+                         "consistent": not check_row(row), "measured": measured, "simulated": simulated,
+                         "rel_error": {k: simulated[k] / measured[k] - 1.0 for k in simulated}})
     scored = [r for r in rows if r["consistent"]]
-    payload = {"subject": QUICK_SUBJECT, "parameters": params.__dict__.copy(), "rows": rows,
-               "n_rows_scored": len(scored),
+    payload = {"subjects": list(subjects), "parameters": parameters, "rows": rows, "n_rows_scored": len(scored),
                **{f"max_rel_error_{name}": max((abs(r["rel_error"][name]) for r in scored), default=None)
                   for name, *_ in _FEATURES}}
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -114,26 +115,18 @@ def _rows_table(rows: list[dict]) -> list[str]:
                 cells.append(f"{measured:.4g} / -")
             else:
                 cells.append(f"{measured:.4g} / {row['simulated'][name]:.4g} ({row['rel_error'][name]:+.1%})")
-        lines.append(f"| {row.get('subject', QUICK_SUBJECT)} | {row['force_max_N']:g} | "
+        lines.append(f"| {row['subject']} | {row['force_max_N']:g} | "
                      f"{'yes' if row['consistent'] else 'no (not scored)'} | " + " | ".join(cells) + " |")
     return lines
 
 
 def validate_human_step(ctx: DemoContext) -> dict:
-    if ctx.quick:
-        out = ctx.out_dir / "validation" / "human_p1_vs_table2.json"
-        payload = _quick_human(ctx, out)
-    else:
-        out = ctx.out_dir / "validation" / "human_calibration.json"
-        payload = _run_command(["calibrate", "human", "--table", str(_repo_table()), "--json", str(out)], out)
-        from datagen.human import calibrated_parameters
-
-        calibrated_parameters(QUICK_SUBJECT)  # warm the in-process cache the later steps use
+    subjects = SUBJECTS["quick" if ctx.quick else "full"]
+    out = ctx.out_dir / "validation" / "human_vs_table2.json"
+    payload = _calibrated_rows(subjects, out)
     ctx.artifacts["calibration"] = payload
-    rows = payload["rows"] if ctx.quick else payload["per_subject"]["rows"]
-    caption = ("Subject P1, calibrated once to its Table-2 rows:" if ctx.quick else
-               "Each subject calibrated to its consistent Table-2 rows (per-load-case fits in the JSON):")
-    return {"json": str(out), MARKDOWN_KEY: [caption, "", *_rows_table(rows)], **_headline(payload)}
+    caption = f"Each subject ({', '.join(subjects)}) calibrated once to its consistent Table-2 rows:"
+    return {"json": str(out), MARKDOWN_KEY: [caption, "", *_rows_table(payload["rows"])], **_headline(payload)}
 
 
 # Seed 001's published reconstruction errors (B: bending, BE: bending and extension).
