@@ -45,16 +45,22 @@ def iter_serial(tasks: list[ShardTask]) -> Iterator[tuple[int, pa.Table]]:
 
 
 def iter_pool(tasks: list[ShardTask], workers: int) -> Iterator[tuple[int, pa.Table]]:
+    """Start the pool now (before the caller opens its progress bar, so no other thread of
+    ours exists when the workers fork) and yield shards as they finish."""
     # fork: workers inherit the imported model code instead of re-importing it per process.
-    context = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(compute_shard, task) for task in tasks]
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+    futures = [pool.submit(compute_shard, task) for task in tasks]
+
+    def results():
         try:
             for future in as_completed(futures):
                 yield future.result()
         finally:
             for future in futures:
                 future.cancel()
+            pool.shutdown(wait=True)
+
+    return results()
 
 
 def connect(address: str, timeout_s: float = 10.0):
