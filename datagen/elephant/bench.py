@@ -105,7 +105,7 @@ def _estimation(quick: bool) -> dict:
     f_prev = np.zeros(problem.n)
     problem.solve(systems[0][2], systems[0][3], f_prev, lam)  # compile once, outside timing
 
-    dpp_times, rebuild_times, lsq_times, agree, dpp_cpu = [], [], [], [], []
+    dpp_times, rebuild_times, lsq_times, agree, dpp_cpu, rebuilt_gap = [], [], [], [], [], []
     for G, r, R, c in systems:
         start, start_cpu = time.perf_counter(), time.process_time()
         f_dpp, _, _ = problem.solve(R, c, f_prev, lam)
@@ -115,8 +115,9 @@ def _estimation(quick: bool) -> dict:
         start = time.perf_counter()
         fresh = StepProblem.__new__(StepProblem)
         StepProblem.__init__(fresh, trunk)
-        fresh.solve(R, c, f_prev, lam)
+        f_fresh, _, _ = fresh.solve(R, c, f_prev, lam)
         rebuild_times.append(time.perf_counter() - start)
+        rebuilt_gap.append(float(np.linalg.norm(f_fresh - f_dpp) / max(np.linalg.norm(f_dpp), 1e-9)))
 
         long_max, rad_max = force_bounds_N(trunk)
         w = 1.0 / np.stack([long_max, long_max, rad_max], -1).ravel()
@@ -151,6 +152,7 @@ def _estimation(quick: bool) -> dict:
         "ms_per_step_scipy_least_squares": 1e3 * float(np.median(lsq_times)),
         "speedup_dpp_vs_rebuilt": float(np.median(rebuild_times) / np.median(dpp_times)),
         "least_squares_rel_gap_to_dpp": float(np.median(agree)),
+        "dpp_vs_rebuilt_rel_gap": float(np.max(rebuilt_gap)),
     }
 
 
