@@ -13,6 +13,11 @@ bit; both hooks are linear in strength, so the response is continuous in it.
 * ``tissue_viscosity`` (seconds): extra retardation time tau of Kelvin-Voigt tissue, each
   rod's damping coefficient grows by tau * E A / L0. A mode of angular frequency omega gains
   the damping ratio omega * tau / 2.
+* ``hydrostatic_pressure`` (dimensionless): the segments' enclosed tissue gets the bulk
+  modulus kappa = strength * 1e6 Pa (in units of the paper's apparent E), so each segment
+  resists volume change with the pressure -kappa (V - V0) / V0 (the muscular hydrostat's
+  incompressibility, absent from the paper's rod model; see
+  :mod:`datagen.elephant.hydrostatics`).
 * ``anisotropic_stiffness`` (dimensionless): radial muscles and transverse connective tissue
   (ring and face-diagonal rods) get E (1 - strength) while longitudinal muscles and the axial
   core keep E. The paper notes its single apparent modulus ignores that the trunk's
@@ -42,6 +47,10 @@ class ElephantEffect(Effect):
 
     def retardation_time_s(self) -> float:
         """Kelvin-Voigt retardation time added to every rod, seconds."""
+        return 0.0
+
+    def bulk_modulus_Pa(self) -> float:
+        """Hydrostatic bulk modulus added to every segment's enclosed volume, Pa."""
         return 0.0
 
 
@@ -83,3 +92,16 @@ class AnisotropicStiffness(ElephantEffect):
     def modulus_factor(self, arc_fraction, rod_family, rod_kind):
         cross = np.isin(np.asarray(rod_kind), ("radial", "ring", "diagonal"))
         return np.where(cross, 1.0 - self.strength, 1.0)
+
+
+@dataclass(frozen=True)
+class HydrostaticPressure(ElephantEffect):
+    """Incompressible tissue: segment bulk modulus kappa = strength * 1e6 Pa."""
+
+    name: ClassVar[str] = "hydrostatic_pressure"
+    units: ClassVar[str] = "1"  # kappa in units of the apparent Young's modulus, 1e6 Pa
+    allowed: ClassVar[tuple[float, float]] = (0.0, 20.0)
+    typical: ClassVar[float] = 0.5
+
+    def bulk_modulus_Pa(self) -> float:
+        return float(self.strength) * 1.0e6

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from datagen.elephant.hydrostatics import pressure_forces
 from datagen.elephant.rods import RodSystem
 
 
@@ -35,6 +36,7 @@ class BatchKernel:
         self.gravity = free * system.gravity_m_s2.reshape(1, 3, 1)
         self.drag = system.drag_per_s * free
         self.incidence_T = system.incidence_T
+        self.volumes = system.volumes
         self.shape = (n_nodes, 3, batch)
         self._a = np.empty((n_rods, 3, batch))
         self._b = np.empty((n_rods, 3, batch))
@@ -70,6 +72,8 @@ class BatchKernel:
         np.divide(tension, length, out=tension)
         np.multiply(d, tension[:, None, :], out=tmp)
         acc = np.asarray(self.incidence_T @ tmp.reshape(tmp.shape[0], -1)).reshape(self.shape)
+        if self.volumes is not None:
+            acc += pressure_forces(self.volumes, x)
         acc *= self.inv_m
         acc += self.gravity
         if np.any(self.drag):

@@ -6,7 +6,9 @@ pure and geometrically exact: rod directions are taken from the current (deforme
 positions, so large rotations are handled without small-angle assumptions.
 
 Sign convention: a rod's tension T > 0 pulls its two end nodes towards each other. The
-total tension is passive ``k (l - L0) + c dl/dt`` plus the active (muscle) tension.
+total tension is passive ``k (l - L0) + c dl/dt`` plus the active (muscle) tension. An
+optional hydrostatic bulk term (``volumes``, :mod:`datagen.elephant.hydrostatics`) adds
+segment pressures to the forces, tangent and energy.
 
 The batched force routine works on arrays laid out (node, xyz, batch) so that gathering a
 rod's end nodes is a contiguous row take, and the scatter of rod forces onto nodes is one
@@ -21,6 +23,8 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from datagen.elephant.hydrostatics import SegmentVolumes, bulk_energy, bulk_tangent, pressure_forces
+
 
 @dataclass(frozen=True, eq=False)
 class RodSystem:
@@ -34,6 +38,7 @@ class RodSystem:
     fixed: np.ndarray  # (N,) bool
     gravity_m_s2: np.ndarray = field(default_factory=lambda: np.zeros(3))  # acceleration vector, e.g. (0, 0, -9.81)
     drag_per_s: float = 0.0  # mass-proportional drag: a -= drag * v
+    volumes: SegmentVolumes | None = None  # optional hydrostatic bulk term (hydrostatics.py)
 
     @property
     def n_nodes(self) -> int:
@@ -93,6 +98,8 @@ def internal_forces(system: RodSystem, x: np.ndarray, v: np.ndarray | None,
     rod_force = u * tension[:, None]
     flat = rod_force.reshape(system.n_rods, -1)
     forces = np.asarray(system.incidence_T @ flat).reshape(x.shape)
+    if system.volumes is not None:
+        forces = forces + pressure_forces(system.volumes, x)
     return forces, tension
 
 
@@ -129,7 +136,10 @@ def tangent_stiffness(system: RodSystem, x: np.ndarray,
     i, j = system.rods[:, 0], system.rods[:, 1]
     for a, b, sign in ((i, i, 1.0), (j, j, 1.0), (i, j, -1.0), (j, i, -1.0)):
         np.add.at(K, (a, slice(None), b, slice(None)), sign * blocks)
-    return K.reshape(3 * n, 3 * n)
+    K = K.reshape(3 * n, 3 * n)
+    if system.volumes is not None:
+        K = K + bulk_tangent(system.volumes, x)
+    return K
 
 
 def mechanical_energy(system: RodSystem, x, v, active_tension_N=None) -> np.ndarray:
@@ -149,7 +159,8 @@ def mechanical_energy(system: RodSystem, x, v, active_tension_N=None) -> np.ndar
     g = system.gravity_m_s2.reshape((1, 3, 1) if batched else (1, 3))
     gravity = -np.sum(m * np.sum(g * x, axis=1), axis=0)
     active = 0.0 if active_tension_N is None else np.sum(active_tension_N * length, axis=0)
-    return kinetic + elastic + gravity + active
+    bulk = 0.0 if system.volumes is None else bulk_energy(system.volumes, x)
+    return kinetic + elastic + gravity + active + bulk
 
 
 def stable_time_step(system: RodSystem, x: np.ndarray, safety: float = 0.8) -> float:

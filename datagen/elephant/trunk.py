@@ -10,7 +10,8 @@ Young's modulus may be one number (the paper's apparent 1e6 Pa), a (proximal, mi
 distal) triple applied to rods whose midpoint lies in the first, second or last third of
 the arc length (the paper's Table S1 regions, three segments each), or a callable of arc
 length in metres. Effects (``datagen.effects.elephant``) multiply the modulus rod by rod and
-add retardation time; strength 0 leaves every array bit-for-bit unchanged.
+add retardation time or a hydrostatic bulk modulus; strength 0 leaves every array
+bit-for-bit unchanged.
 
 Active forces. Per segment i: the dorsal longitudinal rod carries F_mL + dF_L/2, the
 ventral one F_mL - dF_L/2, the two lateral ones F_mL (they take part in shortening, not in
@@ -33,6 +34,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from datagen.elephant.geometry import FAMILIES, Topology, TrunkGeometry, build_topology
+from datagen.elephant.hydrostatics import build_segment_volumes
 from datagen.elephant.rods import RodSystem
 from datagen.errors import InputError
 
@@ -202,7 +204,14 @@ class ElephantTrunk:
             fixed=fixed,
             gravity_m_s2=np.array([0.0, 0.0, -self.gravity_m_s2]),
             drag_per_s=self.baseline_drag_per_s,
+            volumes=(build_segment_volumes(t.rest_positions_m, self.bulk_modulus_Pa)
+                     if self.bulk_modulus_Pa > 0 else None),
         )
+
+    @property
+    def bulk_modulus_Pa(self) -> float:
+        """Bulk modulus of the segments' enclosed tissue (0: the paper's pure rod model)."""
+        return float(sum(getattr(e, "bulk_modulus_Pa", lambda: 0.0)() for e in self.effects))
 
     def without_damping(self) -> "ElephantTrunk":
         """The same trunk with every damping term set to zero (for energy checks)."""

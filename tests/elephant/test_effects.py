@@ -10,7 +10,7 @@ from datagen.elephant.dynamics import default_time_step
 from datagen.elephant.synthetic import reaching_programme
 from datagen.errors import InputError
 
-NAMES = ["anisotropic_stiffness", "stiffness_gradient", "tissue_viscosity"]
+NAMES = ["anisotropic_stiffness", "hydrostatic_pressure", "stiffness_gradient", "tissue_viscosity"]
 
 
 def test_registered():
