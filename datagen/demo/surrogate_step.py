@@ -31,7 +31,7 @@ def _loss_png(path: Path, name: str, history: dict) -> Path:
         values = history.get(key) or []
         ax.semilogy(np.arange(1, len(values) + 1), values, label=label)
     ax.set_xlabel("epoch")
-    ax.set_ylabel("loss (normalised MSE)")
+    ax.set_ylabel("loss (weighted MSE, normalised outputs)")
     ax.set_title(f"{name}: training")
     ax.legend()
     fig.tight_layout()

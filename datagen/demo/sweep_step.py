@@ -120,7 +120,8 @@ def sweep_step(model: str):
                                   color_by=outputs[color_name], color_name=color_name)
             figure = _scatter_png(ctx.out_dir / f"sweep_{model}.png", model, inputs[x_name],
                                   inputs[y_name], outputs[color_name], (x_name, y_name, color_name))
-            ctx.figures.append((f"{model} sweep: {x_name} against {y_name}, coloured by {color_name}", figure))
+            ctx.figures.append((f"{model} sweep: {x_name} against {y_name}, coloured by {color_name} "
+                                f"(first load condition)", figure))
             summary["ranges"] = {n: [float(np.min(v)), float(np.max(v))] for n, v in outputs.items()}
         return summary
 
