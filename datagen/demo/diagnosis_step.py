@@ -18,6 +18,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from datagen.demo.report import MARKDOWN_KEY
 from datagen.demo.steps import DemoContext
 
@@ -39,18 +41,27 @@ def _synth_options(model: str, quick: bool) -> dict:
     return {"protocol": HumanProtocol(**HUMAN_PROTOCOL["quick" if quick else "full"])}
 
 
-def _error_png(path: Path, model: str, before: float, after: float | None, effect: str | None) -> Path:
+def _error_png(path: Path, model: str, errors: dict, effect: str | None) -> Path:
+    """Grouped bars: relative RMS error on fitted and held-out trials, before and after."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(3.8, 3.0), dpi=110)
-    labels = ["baseline"] + ([f"+ {effect}"] if after is not None else [])
-    values = [before] + ([after] if after is not None else [])
-    ax.bar(labels, values, color=["#d62728", "#2ca02c"][: len(values)])
+    fig, ax = plt.subplots(figsize=(4.4, 3.0), dpi=110)
+    groups = ("fitted", "held out")
+    x = np.arange(len(groups))
+    for k, (label, color) in enumerate((("baseline", "#d62728"), (f"+ {effect}", "#2ca02c"))):
+        values = [errors.get((label == "baseline", g)) for g in groups]
+        if any(v is None for v in values):
+            continue
+        ax.bar(x + (k - 0.5) * 0.38, values, 0.38, label=label, color=color)
+    ax.set_xticks(x, groups)
+    ax.set_yscale("log")  # the fall is often tenfold or more: both bars stay readable
     ax.set_ylabel("relative RMS error")
     ax.set_title(f"{model}: error before and after")
+    ax.legend(fontsize="small", loc="upper right", framealpha=0.9)
+    ax.margins(y=0.3)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -84,8 +95,9 @@ def diagnosis_step(model: str):
         before = report["baseline"]["error"]
         after = with_effect.get("error")
         planted = HIDDEN[model].split("=")[0]
-        figure = _error_png(ctx.out_dir / f"diagnosis_{model}.png", model, before, after,
-                            report.get("missing_effect"))
+        errors = {(True, "fitted"): before, (True, "held out"): report["baseline"].get("heldout_error"),
+                  (False, "fitted"): after, (False, "held out"): with_effect.get("heldout_error")}
+        figure = _error_png(ctx.out_dir / f"diagnosis_{model}.png", model, errors, report.get("missing_effect"))
         ctx.figures.append((f"{model} diagnosis: relative RMS error, baseline and with the found effect", figure))
         for name, caption in (("signals.png", "measured against model"),
                               ("residual_map.png", "where the baseline misses")):
