@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 _NEWTON_TOLERANCE_M = 1e-13
-_NEWTON_MAX_ITERATIONS = 30
+_NEWTON_MAX_ITERATIONS = 60
 
 
 def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s, t8_force,
@@ -51,11 +51,24 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
         u_free = q_free @ phi
         f_ext = force[:, n]
         u = u_free + gain * net[n - 1]  # start from the last step's net force
+        # Safeguarded Newton: the residual is increasing in u for every physical effect, so
+        # each evaluated point tightens a bracket, and a Newton step that leaves the bracket
+        # (a steep friction law can make plain Newton cycle) is replaced by bisection.
+        lower = np.full(n_batch, -np.inf)
+        upper = np.full(n_batch, np.inf)
         for _ in range(_NEWTON_MAX_ITERATIONS):
             vel = two_over_h * (u - u_t8) - v_t8
             f_nl, df_du, df_dv = t8_force(u, vel)
-            step = (u - u_free - gain * (f_ext - f_nl)) / (1.0 + gain * (df_du + two_over_h * df_dv))
-            u = u - step
+            residual = u - u_free - gain * (f_ext - f_nl)
+            lower = np.where(residual < 0.0, np.maximum(lower, u), lower)
+            upper = np.where(residual > 0.0, np.minimum(upper, u), upper)
+            newton = u - residual / (1.0 + gain * (df_du + two_over_h * df_dv))
+            bracketed = np.isfinite(lower) & np.isfinite(upper)
+            outside = bracketed & ((newton < lower) | (newton > upper))
+            midpoint = 0.5 * (np.where(bracketed, lower, 0.0) + np.where(bracketed, upper, 0.0))
+            u_next = np.where(outside, midpoint, newton)
+            step = u_next - u
+            u = u_next
             if np.max(np.abs(step)) < _NEWTON_TOLERANCE_M:
                 break
         # The net force consistent with the converged T8 displacement.

@@ -84,23 +84,27 @@ def test_quadratic_damping_rises_and_coulomb_falls_with_amplitude():
     assert f_high.damping_ratio < f_low.damping_ratio - 0.01
 
 
-def test_coulomb_decay_envelope_is_closer_to_linear_than_viscous():
-    trunk = HumanTrunk(SUBJECTS["P1"], PARAMS, effects=(make_effect("coulomb_friction", 6.0),))
-    t, force = step_force(100.0, duration_s=1.5)
-    y = trunk.simulate(force).t8_displacement_m
-    final = 100.0 / trunk.static_t8_stiffness_N_per_m
-    swing = y - np.median(y[-300:])
-    # Local extrema of the swing about the settled level, above a 0.2 mm floor.
-    idx = [i for i in range(1, len(t) - 1) if abs(swing[i]) >= abs(swing[i - 1]) and abs(swing[i]) > abs(swing[i + 1])
-           and abs(swing[i]) > 2e-4]
-    amplitudes = np.abs(swing[idx])[:4]
-    assert final > 0 and len(amplitudes) >= 3
-    # Under dry friction the amplitude drops by a constant step per half cycle; a viscous
-    # decay drops by a constant ratio. Compare how well each straight line fits.
-    k = np.arange(len(amplitudes))
-    linear_misfit = np.std(np.polyval(np.polyfit(k, amplitudes, 1), k) - amplitudes) / amplitudes.mean()
-    log_misfit = np.std(np.polyval(np.polyfit(k, np.log(amplitudes), 1), k) - np.log(amplitudes))
-    assert linear_misfit < log_misfit
+def test_coulomb_friction_on_an_sdof_loses_2Fc_over_k_per_half_cycle():
+    # Closed form for dry friction on an undamped oscillator: each half cycle the swing
+    # about the static level shrinks by 2·F_c/k, a straight-line envelope (viscous damping
+    # would shrink it by a constant ratio instead).
+    from datagen.effects.human import HumanEffectContext
+
+    omega = 2 * np.pi * 3.0
+    stiffness = omega**2  # unit modal mass, T8 participation 1
+    friction = make_effect("coulomb_friction", 0.05)
+    context = HumanEffectContext(stiffness)
+    dt = 1.0 / 20000.0
+    force = np.ones((1, int(2.0 / dt)))
+    q, _ = modal_newmark_t8_nonlinear([omega], [0.0], [1.0], force, dt,
+                                      lambda u, v: friction.t8_force(u, v, context))
+    swing = q[0, 0] - 1.0 / stiffness
+    turning = np.flatnonzero(np.diff(np.sign(np.diff(q[0, 0])))) + 1
+    # The first swings, while the peak speed is far above the 5 mm/s regularisation speed.
+    amplitudes = np.abs(swing[turning])[:6]
+    decrement = -np.diff(amplitudes)
+    expected = 2 * friction.strength / stiffness
+    assert np.allclose(decrement, expected, rtol=0.03)
 
 
 def test_batched_nonlinear_trials_equal_single_trials():
@@ -109,4 +113,17 @@ def test_batched_nonlinear_trials_equal_single_trials():
     _, a = step_force(90.0, duration_s=0.6)
     _, b = step_force(120.0, duration_s=0.6)
     batch = trunk.simulate(np.stack([a, b])).t8_displacement_m
-    assert np.allclose(batch[1], trunk.simulate(b).t8_displacement_m, rtol=0, atol=1e-14)
+    # Equal to the Newton tolerance: a batch iterates until all its trials have converged.
+    assert np.allclose(batch[1], trunk.simulate(b).t8_displacement_m, rtol=0, atol=1e-12)
+
+
+def test_steep_friction_at_a_coarse_step_solves_each_step_exactly():
+    # 1 kHz and 8 N of dry friction make the per-step equation steep; the Newton solve must
+    # still land on its root: under a rising push from rest, T8 never moves backwards.
+    friction = make_effect("coulomb_friction", 8.0)
+    trunk = HumanTrunk(SUBJECTS["P1"], PARAMS, effects=(friction,))
+    t, force = step_force(60.0, duration_s=0.3, fs_hz=1000.0, rise_time_s=0.05)
+    y = trunk.simulate(force, dt_s=t[1] - t[0]).t8_displacement_m
+    rising = t <= 0.05
+    assert np.all(y[rising] >= 0.0)
+    assert np.all(np.diff(y[rising]) >= -1e-12)
