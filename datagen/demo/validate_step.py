@@ -72,7 +72,9 @@ _FEATURES = (("d0_mm", "overshoot_d0_mm", "d0_m", 1e3), ("wn_Hz", "wn_Hz", "wn_H
              ("damping_ratio", "damping_ratio", "damping_ratio", 1.0))
 
 
-def _calibrated_rows(subjects: tuple[str, ...], out: Path) -> dict:
+def _calibrated_rows(subjects: tuple[str, ...], out: Path, progress: bool = True) -> dict:
+    from tqdm import tqdm
+
     from datagen.human import calibrated_parameters
     from datagen.human.anthropometry import subject_anthropometry
     from datagen.human.calibration import simulated_features
@@ -80,8 +82,12 @@ def _calibrated_rows(subjects: tuple[str, ...], out: Path) -> dict:
 
     rows, parameters = [], {}
     table = load_table(_repo_table()).to_dict("records")
+    bar = tqdm(total=len(subjects) + sum(r["subject"] in subjects for r in table), desc="calibrate and check",
+               disable=not progress)
     for subject in subjects:
-        params = calibrated_parameters(subject)
+        bar.set_postfix(subject=subject)
+        params = calibrated_parameters(subject)  # the slow part: a least-squares calibration
+        bar.update(1)
         parameters[subject] = params.__dict__.copy()
         anthropometry = subject_anthropometry(subject)
         for row in (r for r in table if r["subject"] == subject):
@@ -91,6 +97,8 @@ def _calibrated_rows(subjects: tuple[str, ...], out: Path) -> dict:
             rows.append({"subject": subject, "force_max_N": float(row["force_max_N"]),
                          "consistent": not check_row(row), "measured": measured, "simulated": simulated,
                          "rel_error": {k: simulated[k] / measured[k] - 1.0 for k in simulated}})
+            bar.update(1)
+    bar.close()
     scored = [r for r in rows if r["consistent"]]
     payload = {"subjects": list(subjects), "parameters": parameters, "rows": rows, "n_rows_scored": len(scored),
                **{f"max_rel_error_{name}": max((abs(r["rel_error"][name]) for r in scored), default=None)
@@ -123,7 +131,7 @@ def _rows_table(rows: list[dict]) -> list[str]:
 def validate_human_step(ctx: DemoContext) -> dict:
     subjects = SUBJECTS["quick" if ctx.quick else "full"]
     out = ctx.out_dir / "validation" / "human_vs_table2.json"
-    payload = _calibrated_rows(subjects, out)
+    payload = _calibrated_rows(subjects, out, progress=ctx.progress)
     ctx.artifacts["calibration"] = payload
     caption = f"Each subject ({', '.join(subjects)}) calibrated once to its consistent Table-2 rows:"
     return {"json": str(out), MARKDOWN_KEY: [caption, "", *_rows_table(payload["rows"])], **_headline(payload)}
