@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import warnings
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+import numpy as np
 import pyarrow as pa
 
 from datagen.errors import InputError
@@ -33,7 +35,10 @@ def single_threaded_blas():
 
 
 def compute_shard(task: ShardTask) -> tuple[int, pa.Table]:
-    with single_threaded_blas():
+    # A blowing-up sample floods stderr with floating-point warnings; it is recorded as an
+    # `unstable` row with its reason instead, so the warnings carry nothing the data lacks.
+    with single_threaded_blas(), warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
         rows = task.adapter.run_shard(task.definition, task.samples, task.conditions)
     schema = task.adapter.layout(task.definition).arrow_schema()
     return task.index, rows_to_table(rows, schema)
