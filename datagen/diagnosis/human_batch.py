@@ -9,8 +9,8 @@ frequencies and T8 shapes match the exact modes to ~1e-6), Rayleigh damping anch
 dominant mode, and optionally one human effect at its own strength.
 
 The recursion is the model's: average-acceleration modal Newmark with the effect's T8 force
-solved by a scalar Newton iteration per step (``datagen.human.nonlinear``), written here
-row-wise. With no effect it uses the model's exact IIR filter. A test holds both paths to
+solved by a safeguarded scalar Newton iteration per step (``datagen.human.nonlinear``),
+written here row-wise because the model's routine shares one set of modes over its batch. With no effect it uses the model's exact IIR filter. A test holds both paths to
 ``HumanTrunk.simulate``.
 
 Effects are evaluated once per class per Newton iteration for all its rows, by giving one
@@ -30,7 +30,7 @@ from datagen.human.structure import dominant_mode, modal_damping_ratios, rayleig
 
 N_MODES = 20  # HumanTrunk's default
 _NEWTON_TOLERANCE_M = 1e-13
-_NEWTON_MAX_ITERATIONS = 30
+_NEWTON_MAX_ITERATIONS = 60
 
 
 @lru_cache(maxsize=512)
@@ -74,6 +74,9 @@ def simulate_groups(anthropometry, X, effects, strengths, forces, dt_s) -> np.nd
 
 def _nonlinear(rows, active, effects, strengths, forces, dt_s) -> np.ndarray:
     T, n_t = forces.shape
+    # Rows of one effect class are made contiguous, so each class is one slice of the batch.
+    order = sorted(range(len(active)), key=lambda i: effects[active[i]].name)
+    active = [active[i] for i in order]
     rep = lambda a: np.repeat(np.stack([a[g] for g in active]), T, axis=0)  # noqa: E731
     omega = rep([r[0] for r in rows])
     c = 2.0 * rep([r[1] for r in rows]) * omega
@@ -84,80 +87,112 @@ def _nonlinear(rows, active, effects, strengths, forces, dt_s) -> np.ndarray:
     classes = np.repeat(np.array([effects[g] for g in active], dtype=object), T)
     force = np.tile(forces, (len(active), 1))
     t8_force = _batched_t8_force(classes, strength, stiffness)
-
+    # The model's recursion (datagen.human.nonlinear.modal_newmark_t8_nonlinear), row-wise:
+    # folded Newmark predictor, then a safeguarded Newton solve for T8's displacement.
     h = dt_s
     k_eff = omega**2 + 2.0 * c / h + 4.0 / h**2
-    gain = np.sum(phi * phi / k_eff, axis=1) + flexibility
+    from_q, from_v, from_a = (4.0 / h**2 + 2.0 * c / h) / k_eff, (4.0 / h + c) / k_eff, 1.0 / k_eff
+    load_shape = phi / k_eff
+    gain = np.sum(phi * load_shape, axis=1) + flexibility
     n_rows = force.shape[0]
     q = np.zeros_like(omega)
     v = np.zeros_like(omega)
     u_t8, v_t8 = np.zeros(n_rows), np.zeros(n_rows)
     f_nl, _, _ = t8_force(u_t8, v_t8)
-    a = (force[:, 0] - f_nl)[:, None] * phi
+    net = force[:, 0] - f_nl
+    a = net[:, None] * phi
     out = np.zeros((n_rows, n_t))
-    out[:, 0] = np.sum(q * phi, axis=1) + flexibility * (force[:, 0] - f_nl)
+    out[:, 0] = np.sum(q * phi, axis=1) + flexibility * net
+    two_over_h = 2.0 / h
     for n in range(1, n_t):
-        rhs = (4.0 / h**2) * q + (4.0 / h) * v + a + c * ((2.0 / h) * q + v)
-        q_free = rhs / k_eff
+        q_free = q * from_q + v * from_v + a * from_a
         u_free = np.sum(q_free * phi, axis=1)
-        u = u_free + gain * (force[:, n] - f_nl)
+        f_ext = force[:, n]
+        u = u_free + gain * net
+        # A residual increasing in u brackets the root; Newton steps leaving the bracket
+        # (steep friction laws) are replaced by bisection, as in the model.
+        lower = np.full(n_rows, -np.inf)
+        upper = np.full(n_rows, np.inf)
         for _ in range(_NEWTON_MAX_ITERATIONS):
-            vel = (2.0 / h) * (u - u_t8) - v_t8
+            vel = two_over_h * (u - u_t8) - v_t8
             f_nl, df_du, df_dv = t8_force(u, vel)
-            step = (u - u_free - gain * (force[:, n] - f_nl)) / (1.0 + gain * (df_du + (2.0 / h) * df_dv))
-            u = u - step
-            if np.all(np.abs(step) < _NEWTON_TOLERANCE_M):
+            residual = u - u_free - gain * (f_ext - f_nl)
+            lower = np.where(residual < 0.0, np.maximum(lower, u), lower)
+            upper = np.where(residual > 0.0, np.minimum(upper, u), upper)
+            newton = u - residual / (1.0 + gain * (df_du + two_over_h * df_dv))
+            bracketed = np.isfinite(lower) & np.isfinite(upper)
+            outside = bracketed & ((newton < lower) | (newton > upper))
+            midpoint = 0.5 * (np.where(bracketed, lower, 0.0) + np.where(bracketed, upper, 0.0))
+            u_next = np.where(outside, midpoint, newton)
+            step = u_next - u
+            u = u_next
+            if np.max(np.abs(step)) < _NEWTON_TOLERANCE_M:
                 break
-        vel = (2.0 / h) * (u - u_t8) - v_t8
-        f_nl, _, _ = t8_force(u, vel)
-        net = force[:, n] - f_nl
-        q_new = q_free + net[:, None] * (phi / k_eff)
-        v_new = (2.0 / h) * (q_new - q) - v
-        a = (4.0 / h**2) * (q_new - q) - (4.0 / h) * v - a
-        v = v_new
+        net = (u - u_free) / gain
+        q_new = q_free + net[:, None] * load_shape
+        dq = q_new - q
+        a = (4.0 / h**2) * dq - (4.0 / h) * v - a
+        v = two_over_h * dq - v
         q = q_new
-        u_t8, v_t8 = u, vel
+        u_t8, v_t8 = u, two_over_h * (u - u_t8) - v_t8
         out[:, n] = np.sum(q * phi, axis=1) + flexibility * net
-    return out
+    restore = np.empty(len(order), dtype=int)
+    restore[order] = np.arange(len(order))
+    return out.reshape(len(order), T, n_t)[restore].reshape(-1, n_t)
 
 
 def _batched_t8_force(classes, strength, stiffness):
-    """f(u, v) -> (force, d/du, d/dv) over all rows, one call per effect class."""
+    """f(u, v) -> (force, d/du, d/dv) over all rows, one call per effect class.
+
+    ``classes`` must hold each class in one contiguous run of rows. With several classes the
+    three returned arrays are reused from call to call (the Newmark loop consumes them before
+    calling again), which spares three allocations per Newton iteration.
+    """
     from datagen.effects.human import HumanEffectContext
 
     groups = []
     for cls in dict.fromkeys(classes):
         index = np.flatnonzero(classes == cls)
+        rows = slice(int(index[0]), int(index[-1]) + 1)
+        if rows.stop - rows.start != index.size:
+            raise ValueError("rows of one effect class must be contiguous")
         effect = cls(0.0)
         # One instance carrying every row's strength: the effects' forces are elementwise.
-        object.__setattr__(effect, "strength", strength[index])
-        context = HumanEffectContext(stiffness[index])
-        groups.append((index, effect, context))
+        object.__setattr__(effect, "strength", strength[rows])
+        groups.append([rows, effect, HumanEffectContext(stiffness[rows]), True])
 
-    def per_row(index, u, v):
+    def per_row(rows, u, v):
         parts = [cls(float(s)).t8_force(u[i:i + 1], v[i:i + 1], HumanEffectContext(float(k)))
-                 for i, (cls, s, k) in enumerate(zip(classes[index], strength[index], stiffness[index]))]
+                 for i, (cls, s, k) in enumerate(zip(classes[rows], strength[rows], stiffness[rows]))]
         return tuple(np.concatenate([np.broadcast_to(p[j], (1,)) for p in parts]) for j in range(3))
 
-    vectorised = {id(e): True for _, e, _ in groups}
-    whole = len(groups) == 1 and groups[0][0].size == classes.size  # one class on every row
-
-    def call(index, effect, context, u, v):
-        if vectorised[id(effect)]:
+    def call(group, u, v):
+        rows, effect, context, vectorised = group
+        if vectorised:
             try:
-                parts = effect.t8_force(u, v, context)
-                return [p if np.shape(p) == u.shape else np.broadcast_to(p, u.shape) for p in parts]
+                return effect.t8_force(u, v, context)
             except (TypeError, ValueError):
-                vectorised[id(effect)] = False
-        return per_row(index, u, v)
+                group[3] = False
+        return per_row(rows, u, v)
+
+    if len(groups) == 1 and groups[0][0] == slice(0, classes.size):
+        only = groups[0]
+
+        def t8_force(u, v):
+            force, d_du, d_dv = call(only, u, v)
+            shape = u.shape
+            return tuple(p if np.shape(p) == shape else np.broadcast_to(p, shape)
+                         for p in (force, d_du, d_dv))
+
+        return t8_force
+
+    n = classes.size
+    force, d_du, d_dv = np.zeros(n), np.zeros(n), np.zeros(n)
 
     def t8_force(u, v):
-        if whole:
-            index, effect, context = groups[0]
-            return tuple(call(index, effect, context, u, v))
-        force, d_du, d_dv = np.zeros_like(u), np.zeros_like(u), np.zeros_like(u)
-        for index, effect, context in groups:
-            force[index], d_du[index], d_dv[index] = call(index, effect, context, u[index], v[index])
+        for group in groups:
+            rows = group[0]
+            force[rows], d_du[rows], d_dv[rows] = call(group, u[rows], v[rows])
         return force, d_du, d_dv
 
     return t8_force

@@ -81,8 +81,10 @@ def fit_lockstep(problems: list[FitProblem], predict_all: Callable, max_iteratio
             if new[2] < old_cost:
                 gain = (old_cost - new[2]) / max(old_cost, 1e-300)
                 x[k], state[k] = trial[k], new
+                # A small gain from a heavily damped (short, gradient-like) step is not
+                # convergence: stop only when a near-Gauss-Newton step gains nothing.
+                done[k] = (gain < rtol and lam[k] <= 1e-2) or moved < 1e-6
                 lam[k] = max(lam[k] / 3.0, 1e-9)
-                done[k] = gain < rtol or moved < 1e-6
             else:
                 lam[k] *= 5.0
                 done[k] = lam[k] > 1e6 or moved < 1e-9

@@ -29,6 +29,10 @@ from datagen.diagnosis.threads import single_thread_blas
 from datagen.effects import make_effect
 
 
+# Strengths tried (in units of the effect's typical strength) to start each refit.
+SCAN_MULTIPLES = np.array([0.25, 0.5, 1.0, 2.0, 4.0, 8.0])
+
+
 @dataclass(frozen=True)
 class _Held:
     residual: np.ndarray
@@ -106,21 +110,30 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
                                    base.jacobian / adapter.sigma, classes[name].allowed)
     steps.update(len(adapter.candidates))
 
-    # Refit every candidate (and the --add effect) jointly with the baseline, in lockstep.
+    # Refit every candidate (and the --add effect) jointly with the baseline, in lockstep,
+    # each started at the best strength of a coarse scan (baseline fixed): the one-step
+    # screen estimate is linear in theta and underestimates saturating effects (friction).
     names = list(classes)
-    problems = []
+    scans = []
     for name in names:
         lo, hi = classes[name].allowed
         typical = classes[name].typical
         start = screens[name].strength_step if name in screens else typical
-        theta0 = float(np.clip(start, lo + 1e-3 * typical, min(hi, typical)))
-        problems.append(_problem(adapter, fit_units, name, np.append(base.x, theta0)))
+        scans.append(np.unique(np.clip(np.append(typical * SCAN_MULTIPLES, start),
+                                       lo + 1e-3 * typical, min(hi, 1e6))))
+    scanned = adapter.predict_many(
+        fit_units, [(n, np.repeat(base.x[None, :], len(g), 0), g) for n, g in zip(names, scans)])
+    data_fit = adapter.data(fit_units)
+    problems = []
+    for name, grid, y in zip(names, scans, scanned):
+        rss = np.where(np.isfinite(y).all(axis=1), np.sum((y - data_fit) ** 2, axis=1), np.inf)
+        problems.append(_problem(adapter, fit_units, name, np.append(base.x, grid[np.argmin(rss)])))
     p = len(adapter.base_names)
 
     def predict_all(batches):
         return adapter.predict_many(fit_units, [(names[k], X[:, :p], X[:, p]) for k, X in batches])
 
-    fitted = fit_lockstep(problems, predict_all)
+    fitted = fit_lockstep(problems, predict_all, max_iterations=20)
     held_predictions = adapter.predict_many(
         held_units, [(name, r.x[None, :p], r.x[p:]) for name, r in zip(names, fitted)])
     held_data = adapter.data(held_units)
@@ -128,7 +141,6 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     for name, result, y_held in zip(names, fitted, held_predictions):
         held = _Held(held_data - y_held[0], y_held[0])
         strength, ci = result.value(name), result.ci95(name)
-        heldout = relative_rms(held.residual, held_data)
         decision = decide(base_held.rss, float(held.residual @ held.residual), held.residual.size,
                           adapter.sigma, strength, ci, classes[name].allowed)
         refits[name] = (result, held, decision)
