@@ -171,7 +171,7 @@ def run(quick: bool = True) -> dict:
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp, LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None, silence_logs=40,
+        dashboard_address="127.0.0.1:0", silence_logs=40,
     ) as cluster:
         root = Path(tmp)
         human = _model_figures("human", HUMAN, n_human, max(1, n_human // 4), repeats, root, cluster)

@@ -119,7 +119,7 @@ def test_same_data_whatever_the_engine(tmp_path):
     serial = content_sha256(run(defn, tmp_path / "serial"))
     pooled = content_sha256(run(defn, tmp_path / "pool", workers=2))
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, host="127.0.0.1",
-                      protocol="tcp", dashboard_address=None) as cluster:
+                      protocol="tcp", dashboard_address="127.0.0.1:0") as cluster:
         dask = content_sha256(run(defn, tmp_path / "dask", scheduler=cluster.scheduler_address))
     assert serial == pooled == dask
     other_seed = tmp_path / "seed4.toml"
