@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -86,7 +87,6 @@ def normalise_ratio(value) -> dict:
 
 
 def machine_info() -> dict:
-    import os
     import platform
     from importlib import metadata
 
@@ -111,6 +111,7 @@ def machine_info() -> dict:
 
 def run_benches(quick: bool, modules=BENCHES) -> dict:
     """Run every bench module; returns the OUT document (see the module docstring)."""
+    load_before = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     packages: dict[str, dict] = {}
     for module_name in modules:
         print(f"bench: {module_name} ...", flush=True)
@@ -137,7 +138,11 @@ def run_benches(quick: bool, modules=BENCHES) -> dict:
     if sweep.get("status") == "ok":
         throughput = next((v for k in THROUGHPUT_KEYS if (v := _find(sweep["result"], k)) is not None),
                           sweep["result"])
-    return {"quick": quick, "machine": machine_info(), "ratios": ratios,
+    machine = machine_info()
+    # Other work on a shared machine slows every figure: say how busy it was.
+    machine["load_average_1min"] = {"before": load_before,
+                                    "after": os.getloadavg()[0] if hasattr(os, "getloadavg") else None}
+    return {"quick": quick, "machine": machine, "ratios": ratios,
             "sweep_throughput": throughput if throughput is not None else {"status": "missing"},
             "packages": packages}
 
@@ -178,7 +183,8 @@ def print_table(document: dict) -> None:
     print(f"sweep throughput: {_cell(document['sweep_throughput'])}")
     m = document["machine"]
     print(f"machine: {m['cpu_model']}, {m['usable_cores']} usable cores, Python {m['python']}, "
-          f"numpy {m['versions']['numpy']}, torch {m['versions']['torch']}")
+          f"numpy {m['versions']['numpy']}, torch {m['versions']['torch']}; "
+          f"load average {_cell(m['load_average_1min'].get('before'))} -> {_cell(m['load_average_1min'].get('after'))}")
     for name, package in document["packages"].items():
         if package["status"] != "ok":
             print(f"{name}: {package['status']} ({package.get('reason') or package.get('error')})")
