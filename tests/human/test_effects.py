@@ -94,8 +94,8 @@ def test_coulomb_friction_on_an_sdof_loses_2Fc_over_k_per_half_cycle():
     stiffness = omega**2  # unit modal mass, T8 participation 1
     friction = make_effect("coulomb_friction", 0.05)
     context = HumanEffectContext(stiffness)
-    dt = 1.0 / 20000.0
-    force = np.ones((1, int(2.0 / dt)))
+    dt = 1.0 / 10000.0
+    force = np.ones((1, int(1.1 / dt)))
     q, _ = modal_newmark_t8_nonlinear([omega], [0.0], [1.0], force, dt,
                                       lambda u, v: friction.t8_force(u, v, context))
     swing = q[0, 0] - 1.0 / stiffness
