@@ -10,8 +10,9 @@ model's step response to the table's force), so like is compared with like.
 
 Rows whose measured quantities contradict each other (``RowCheck.usable``) are flagged and
 not fitted. Observation noise (an assumption, stated in the report): 3 % on d0/F and f_d,
-0.02 on zeta; a few times the table's printed precision. With three rows per subject a
-held-out check is leave-one-row-out, possible only where three rows are usable.
+0.02 on zeta; a few times the table's printed precision. With two or three usable rows per
+subject (6-9 numbers for 3-4 parameters) there is nothing to hold out: the table result is
+an in-sample comparison of chi^2, and says what the trends point to, not a decision.
 """
 
 from __future__ import annotations
@@ -53,7 +54,10 @@ class _TableModel:
 
         self.anthropometry = anthropometry
         self.forces_N = np.asarray(forces_N, float)
-        records = [step_force(f) for f in self.forces_N]
+        # 1.2 s at 1 kHz holds 3-4 damped periods of a 2.7-3.8 Hz trunk, all the extrema the
+        # identification uses; the table's own records were 2 kHz, which changes nothing in a
+        # noise-free simulated response but costs 3x the steps.
+        records = [step_force(f, duration_s=1.2, fs_hz=1000.0) for f in self.forces_N]
         self.t = records[0][0]
         self.force = np.stack([r[1] for r in records])
 
@@ -86,14 +90,14 @@ def _fit_all(model, rows, observed, candidates, x0):
                           np.append(STEP, 0.05 * cls.typical), None, data, 1.0)
 
     base = fit_lockstep([problem(None, x0)], lambda b: model.predict(rows, [(None, X, 0.0) for _, X in b]),
-                        max_iterations=40, rtol=1e-8)[0]
+                        max_iterations=25, rtol=1e-8)[0]
     names = list(candidates)
     problems = [problem(n, np.append(base.x, 0.3 * make_effect(n, 0.0).typical)) for n in names]
 
     def predict_all(batches):
         return model.predict(rows, [(names[k], X[:, :3], X[:, 3]) for k, X in batches])
 
-    return base, dict(zip(names, fit_lockstep(problems, predict_all, max_iterations=25, rtol=1e-8)))
+    return base, dict(zip(names, fit_lockstep(problems, predict_all, max_iterations=20, rtol=1e-8)))
 
 
 def diagnose_table(path: str | Path, progress: bool = False) -> dict:
@@ -121,8 +125,6 @@ def diagnose_table(path: str | Path, progress: bool = False) -> dict:
             rows = list(range(len(sub)))
             base, refits = _fit_all(model, rows, observed, candidates, np.array([1.0, 0.5, 0.25]))
             entry.update(_summaries(sub, observed, base, refits))
-            if len(usable) >= 3:
-                entry["leave_one_row_out"] = _leave_one_out(model, rows, observed, candidates, base.x)
     return result
 
 
@@ -150,20 +152,6 @@ def _summaries(sub, observed, base, refits) -> dict:
         })
     table["candidates"].sort(key=lambda c: c["chi2"])
     return table
-
-
-def _leave_one_out(model, rows, observed, candidates, x0) -> dict:
-    chi2 = {"linear": 0.0, **{c: 0.0 for c in candidates}}
-    for out in rows:
-        keep = [r for r in rows if r != out]
-        base, refits = _fit_all(model, keep, observed, candidates, x0)
-        target = observed[out] / SIGMA
-        y = model.predict([out], [(None, base.x[None, :], 0.0)] +
-                          [(n, r.x[None, :3], r.x[3:]) for n, r in refits.items()])
-        chi2["linear"] += float(np.sum((y[0][0] - target) ** 2))
-        for n, yk in zip(refits, y[1:]):
-            chi2[n] += float(np.sum((yk[0] - target) ** 2))
-    return {"heldout_chi2": chi2, "n_rows": len(rows)}
 
 
 if __name__ == "__main__":
