@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from datagen.elephant.geometry import NODES_PER_SECTION
 from datagen.io.schema import TableLayout
 from sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
 from sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
@@ -24,6 +25,10 @@ REGION_COLUMNS = ("youngs_modulus_proximal_Pa", "youngs_modulus_middle_Pa", "you
 TIP_SERIES = ("tip_x_m", "tip_z_m")
 SCALAR_OUTPUTS = ("tip_final_x_m", "tip_final_z_m", "volume_m3", "volume_change_max_rel")
 SHAPE_OUTPUTS = ("curvature_deg_per_m", "segment_length_m")
+# A segment shorter than half or longer than twice its rest length means a collapsed or torn
+# truss: the axial-rod model has left the regime it stands for, so the row is not ok.
+SEGMENT_STRETCH_LIMITS = (0.5, 2.0)
+N_NODES = 10 * NODES_PER_SECTION  # ten cross-sections (datagen.elephant.geometry)
 _E_MAX_PA = 1.0e9
 _PARAMETERS = (
     ParameterSpec("youngs_modulus_base_Pa", "Young's modulus at the base (Pa)", 0, _E_MAX_PA,
@@ -124,7 +129,7 @@ class ElephantAdapter(Adapter):
         n_t = self.n_records(definition)
         series.update({name: n_t for name in outputs["series"]})
         if outputs["all_nodes"]:
-            series["node_positions_m"] = n_t * 50 * 3
+            series["node_positions_m"] = n_t * N_NODES * 3
         return TableLayout(model="elephant", labels=("stiffness_case",), inputs=inputs,
                            outputs=SCALAR_OUTPUTS if outputs["scalars"] else (), series=series)
 
@@ -194,6 +199,8 @@ class ElephantAdapter(Adapter):
             force_programme(*(r[name] for name in FORCE_LISTS), r["reach_duration_s"],
                             task["duration_s"]) for r in rows])
         trajectory = simulate_batch(trunk, programmes, task["duration_s"], record_hz=task["record_hz"])
+        rest_lengths = kinematics.segment_lengths(trunk.rest_positions_m[::NODES_PER_SECTION])
+        lo, hi = SEGMENT_STRETCH_LIMITS
         results: list = []
         for b in range(len(rows)):
             positions = trajectory.positions_m[b]
@@ -204,6 +211,12 @@ class ElephantAdapter(Adapter):
                 results.append(SimulationUnstable("node positions left 3 trunk lengths (runaway)"))
                 continue
             centres = trajectory.centres_m[b]
+            stretch = kinematics.segment_lengths(centres) / rest_lengths
+            if stretch.min() < lo or stretch.max() > hi:
+                results.append(SimulationUnstable(
+                    f"segment length reached {stretch.min():.2f}..{stretch.max():.2f} x rest, outside "
+                    f"[{lo}, {hi}]: the truss collapsed or tore"))
+                continue
             tip = kinematics.tip_position(centres)
             out: dict = {"tip_x_m": tip[:, 0], "tip_z_m": tip[:, 2]}
             if outputs["scalars"]:

@@ -152,3 +152,42 @@ def test_unidentifiable_response_is_a_failed_row_that_keeps_its_series(tmp_path)
     row = read_table(db).to_pandas().iloc[0]
     assert row.status == "failed" and row.reason.startswith("identification")
     assert np.isnan(row.d0_mm) and np.isfinite(row.t8_displacement_mm).all()
+
+
+COLLAPSING = """
+[sweep]
+model = "elephant"
+n_samples = 1
+[parameters.radial_force_N]
+dist = "fixed"
+value = 1500.0
+[parameters.shortening_force_N]
+dist = "fixed"
+value = 12.0
+[parameters.bend_force_base_N]
+dist = "fixed"
+value = -630.0
+[parameters.bend_force_tip_N]
+dist = "fixed"
+value = -140.0
+[parameters.reach_duration_s]
+dist = "fixed"
+value = 1.4
+[[task.stiffness_cases]]
+name = "soft_tip"
+youngs_modulus_Pa = [3.0e6, 1.0e6, 0.3e6]
+[[task.stiffness_cases]]
+name = "uniform"
+youngs_modulus_Pa = 1.0e6
+"""
+
+
+def test_a_collapsing_truss_is_an_unstable_row_and_the_sweep_goes_on(tmp_path):
+    # Strong radial squeezing of a soft distal third folds its sections: not a reach.
+    db = run_sweep(write(tmp_path, "c.toml", COLLAPSING), tmp_path / "db", progress=False)
+    df = read_table(db).to_pandas().set_index("stiffness_case")
+    assert df.loc["soft_tip", "status"] == "unstable"
+    assert "collapsed" in df.loc["soft_tip", "reason"]
+    assert df.loc["uniform", "status"] == "ok"
+    lengths = np.asarray(df.loc["uniform", "segment_length_m"])
+    assert np.all((lengths > 0.5 * 1.85 / 9) & (lengths < 2 * 1.85 / 9))
