@@ -5,6 +5,11 @@ This generalises the stereotypical laws of seed 001 (Equations 12–14), which a
 a distal segment's curvature depends on the forces of the segments below it through the
 rod's mechanics, which one linear law per segment cannot express. The stiffness profile is an
 input because the same shape needs different forces on a stiffer trunk.
+
+The recorded curvature is unsigned (the norm of its components, seed 001), so a segment bent
+by +ΔF_L and one bent by −ΔF_L look alike. When the database records the final tip position
+(``tip_final_x_m``, ``tip_final_z_m``), it is part of the desired shape, the reach target,
+and tells the network which way the trunk bends; the linear laws have no such input.
 """
 
 from __future__ import annotations
@@ -13,11 +18,14 @@ from surrogates.database import Database
 from surrogates.models.base import SurrogateSpec, register, require, scalar
 from surrogates.models.elephant_forward import FORCES, SHAPE, context_blocks
 
+TIP_TARGET = ("tip_final_x_m", "tip_final_z_m")
+
 
 @register("elephant-inverse", model="elephant")
 def build(db: Database) -> SurrogateSpec:
     require(db, *FORCES, *SHAPE)
-    inputs = (*(scalar(db, s) for s in SHAPE), *context_blocks(db))
+    tip = tuple(scalar(db, t) for t in TIP_TARGET if db.has(t))
+    inputs = (*(scalar(db, s) for s in SHAPE), *tip, *context_blocks(db))
     outputs = tuple(scalar(db, f) for f in FORCES)
     return SurrogateSpec(
         name="elephant-inverse",
