@@ -18,7 +18,7 @@ from datagen.errors import InputError
 from datagen.io.schema import STATUS_FAILED, STATUS_OK, STATUS_UNSTABLE, TableLayout
 from sweeps.adapters.base import Adapter, failed_row
 from sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
-from sweeps.adapters.human_inputs import HUMAN_PARAMETERS, NUMERIC_INPUTS, SUBJECT_NAMES, resolve
+from sweeps.adapters.human_inputs import HUMAN_PARAMETERS, NUMERIC_INPUTS, SPECS, SUBJECT_NAMES, resolve
 
 FEATURES = (("d0_m", "d0_mm", 1e3), ("K_N_per_m", "K_N_per_m", 1.0), ("M_kg", "M_kg", 1.0),
             ("wn_Hz", "wn_Hz", 1.0), ("wd_Hz", "wd_Hz", 1.0),
@@ -38,11 +38,11 @@ class HumanAdapter(Adapter):
         base = {"subject": subject, "calibrated": table.take_bool("calibrated", default=True),
                 "sex": table.take_str("sex", default="male", choices=("male", "female")),
                 "n_modes": table.take_int("n_modes", default=20, minimum=1)}
-        for key, spec in (("age_y", "age_y"), ("mass_kg", "mass_kg"), ("height_cm", "height_cm")):
+        for key in ("age_y", "mass_kg", "height_cm"):
             value = table.take_float(key, default=None)
-            lo, hi = dict((p.name, (p.lo, p.hi)) for p in HUMAN_PARAMETERS)[spec]
-            if value is not None and not lo <= value <= hi:
-                raise table.error(key, f"{value:g} is outside the physical range [{lo:g}, {hi:g}]")
+            spec = SPECS[key]
+            if value is not None and not spec.contains(value, value):
+                raise table.error(key, f"{value:g} is outside the physical range {spec.range_text()}")
             base[key] = value
         if subject is None and None in (base["age_y"], base["mass_kg"], base["height_cm"]):
             raise table.error(None, "give subject = \"P1\"|\"P2\" or all of age_y, mass_kg, height_cm")
