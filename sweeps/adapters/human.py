@@ -44,8 +44,6 @@ class HumanAdapter(Adapter):
             if value is not None and not spec.contains(value, value):
                 raise table.error(key, f"{value:g} is outside the physical range {spec.range_text()}")
             base[key] = value
-        if subject is None and None in (base["age_y"], base["mass_kg"], base["height_cm"]):
-            raise table.error(None, "give subject = \"P1\"|\"P2\" or all of age_y, mass_kg, height_cm")
         table.done()
         return base
 

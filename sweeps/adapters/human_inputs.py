@@ -75,6 +75,10 @@ def resolve(definition, columns: dict) -> dict:
     n = len(columns["sample_id"])
     given = {name for name, _ in definition.parameters}
     base = definition.base
+    if "subject" not in given and base["subject"] is None and \
+            None in (base["age_y"], base["mass_kg"], base["height_cm"]):
+        raise InputError(f"{where.split(':')[0]}: base: give subject = \"P1\" or \"P2\" (here or as a "
+                         "swept parameter), or all of age_y, mass_kg, height_cm")
     subjects = columns.get("subject", np.full(n, base["subject"] or "custom", dtype=object))
     columns["subject"] = np.asarray(subjects, dtype=object)
     per_subject = {s: base_values(base, None if s == "custom" else s) for s in set(subjects)}
