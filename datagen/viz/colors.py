@@ -12,18 +12,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-# Nine samples of matplotlib's viridis (perceptually uniform, colour-blind safe); linear
-# interpolation between them is within a few RGB levels of the full 256-entry table.
+# Seventeen evenly spaced samples of matplotlib's viridis (perceptually uniform, colour-blind
+# safe); linear interpolation between them stays within 5 RGB levels of the full table.
 _VIRIDIS_STOPS = np.array(
     [
-        [68, 1, 84],
-        [71, 44, 122],
-        [59, 81, 139],
-        [44, 113, 142],
-        [33, 144, 141],
-        [39, 173, 129],
-        [92, 200, 99],
-        [170, 220, 50],
+        [68, 1, 84], [72, 24, 106], [71, 45, 123], [66, 64, 134], [59, 82, 139], [51, 99, 141],
+        [44, 114, 142], [38, 130, 142], [33, 145, 140], [31, 160, 136], [40, 174, 128],
+        [63, 188, 115], [94, 201, 98], [132, 212, 75], [173, 220, 48], [216, 226, 25],
         [253, 231, 37],
     ],
     dtype=float,

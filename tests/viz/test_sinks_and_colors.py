@@ -41,6 +41,15 @@ def test_viridis_ramp_is_monotone_in_lightness_and_clipped():
     assert scalar_colors(np.ones(4)).shape == (4, 3)  # a flat range does not divide by zero
 
 
+def test_colour_map_matches_matplotlib_viridis():
+    """The embedded ramp against the reference table it claims to follow."""
+    import matplotlib
+
+    u = np.linspace(0.0, 1.0, 1001)
+    reference = np.rint(matplotlib.colormaps["viridis"](u)[:, :3] * 255)
+    assert np.max(np.abs(scalar_colors(u, 0.0, 1.0).astype(float) - reference)) <= 5
+
+
 def test_group_colors_are_stable_per_label():
     colors, legend = group_colors(["spine", "rib", "spine", "disc"])
     np.testing.assert_array_equal(colors[0], colors[2])
