@@ -21,6 +21,7 @@ from datagen.io.shards import (
     read_manifest,
     remove_temporaries,
     shard_path,
+    write_atomic_bytes,
     write_manifest,
     write_shard,
 )
@@ -105,6 +106,9 @@ def run_sweep(
     out.mkdir(parents=True, exist_ok=True)
     remove_temporaries(out)
     write_manifest(out, manifest)
+    # The definition travels with its data: its bytes hash to the provenance's
+    # definition_sha256, so the database can be regenerated (or its physics rerun) from itself.
+    write_atomic_bytes(out / "definition.toml", Path(definition.path).read_bytes())
     done = complete_shards(out, rows_per_shard(tasks))
     todo = [t for t in tasks if t.index not in done]
     if client is not None:

@@ -193,3 +193,14 @@ def test_sigkill_then_resume_gives_every_sample_once(tmp_path):
     fresh = run(make_definition(tmp_path, n=40, name="fresh.toml"), tmp_path / "fresh")
     assert content_sha256(out) == content_sha256(fresh)
     assert all(pq.ParquetFile(f).metadata.num_rows == 12 for f in shard_files(out))
+
+
+def test_the_definition_travels_with_its_data(tmp_path):
+    import hashlib
+
+    defn = make_definition(tmp_path)
+    out = run(defn, tmp_path / "db")
+    copy = (out / "definition.toml").read_bytes()
+    assert copy == defn.read_bytes()
+    prov = open_dataset(out).metadata["provenance"]
+    assert hashlib.sha256(copy).hexdigest() == prov["definition_sha256"]
