@@ -14,7 +14,8 @@ Contract:
   fitted in mode (a), do not enter mode (b)'s fit, and are left out of the max-error figures,
   but every row is reported with its flags and with what the model predicts for it.
 - :func:`calibrated_parameters` is the cached per-subject (or per-load-case) result for the
-  shipped Table 2.
+  shipped Table 2: cached in the process and on disk (``datagen.human.calibration_cache``),
+  keyed by the model's source and the table, so separate processes calibrate once.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from datagen.errors import InputError
+from datagen.human import calibration_cache
 from datagen.human.anthropometry import SUBJECTS, Anthropometry, subject_anthropometry
 from datagen.human.excitation import DEFAULT_RISE_TIME_S, step_force
 from datagen.human.identification import ResponseFeatures, identify_response
@@ -183,7 +185,13 @@ def _calibrated(subject: str, mode: str, force_max_N: float | None) -> TrunkPara
             what = "; ".join(f"{f['relation']} off by {100 * f['rel_difference']:+.1f}%" for f in flags)
             raise InputError(f"force_max_N: the {subject} row at {force_max_N:g} N is inconsistent ({what}); not fitted")
     rows = [r for r in rows if not check_row(r)]
-    return fit_parameters(anthropometry, rows)
+    key = calibration_cache.cache_key(SHIPPED_TABLE2, subject, mode, force_max_N)
+    cached = calibration_cache.load(key)
+    if cached is not None:
+        return cached
+    params = fit_parameters(anthropometry, rows)
+    calibration_cache.store(key, params)
+    return params
 
 
 def calibrated_parameters(subject: str, mode: str = "per_subject", force_max_N: float | None = None) -> TrunkParameters:
