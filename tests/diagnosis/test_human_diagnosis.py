@@ -51,5 +51,7 @@ def test_null_data_reports_no_effect(synth_human, noise, seed):
     report = diagnose_file(synth_human("none", noise=noise, seed=seed))
     assert report["missing_effect"] is None
     assert report["with_effect"] is None
-    # With no effect the baseline explains the data to the noise: chi^2/dof near 1.
-    assert report["baseline"]["chi2_per_dof"] == pytest.approx(1.0, abs=0.15)
+    # With no effect the misfit is noise: the laser's, plus the load cell's noise carried
+    # through the model (the measured force is its input), which adds some 10-20 % to the
+    # chi^2 of a laser-noise scale; a missing effect gives tens to thousands.
+    assert 0.9 < report["baseline"]["chi2_per_dof"] < 1.4
