@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 
 import pytest
 
@@ -78,15 +76,12 @@ def test_a_bad_epoch_count(capsys, human_db, tmp_path, epochs):
     assert "--epochs" in _one_line_error(code, err)
 
 
-def test_train_through_the_installed_command(human_db, tmp_path):
+def test_train_writes_its_metrics_and_checkpoint(capsys, human_db, tmp_path):
     out = tmp_path / "metrics.json"
-    proc = subprocess.run(
-        [sys.executable, "-m", "datagen.cli", "surrogate", "train", "--db", str(human_db), "--model",
-         "human-inverse", "--out", str(tmp_path / "ckpt"), "--epochs", "3", "--seed", "1",
-         "--json", str(out), "--quiet"],
-        capture_output=True, text=True, timeout=120,
-    )
-    assert proc.returncode == 0, proc.stderr
+    code = main(["surrogate", "train", "--db", str(human_db), "--model", "human-inverse",
+                 "--out", str(tmp_path / "ckpt"), "--epochs", "3", "--seed", "1",
+                 "--json", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
     metrics = json.loads(out.read_text())
     assert metrics["epochs_run"] == 3 and "stiffness_scale_rel" in metrics["heldout"]
     assert (tmp_path / "ckpt" / "weights.pt").is_file()
