@@ -133,7 +133,8 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     def predict_all(batches):
         return adapter.predict_many(fit_units, [(names[k], X[:, :p], X[:, p]) for k, X in batches])
 
-    fitted = fit_lockstep(problems, predict_all, max_iterations=20)
+    # A relative RSS gain below 1e-4 per step is immaterial to every decision made here.
+    fitted = fit_lockstep(problems, predict_all, max_iterations=15, rtol=1e-4)
     held_predictions = adapter.predict_many(
         held_units, [(name, r.x[None, :p], r.x[p:]) for name, r in zip(names, fitted)])
     held_data = adapter.data(held_units)
