@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from datagen.diagnosis.metrics import linear_trend
 from datagen.diagnosis.plots import plot_residual_map, plot_signals
 
 
@@ -92,13 +93,16 @@ def _localise_lines(fit: dict, held: dict) -> list[str]:
     for p in sorted(levels, key=lambda p: p["force_max_N"]):
         lines.append(f"| {p['force_max_N']:g} N | {p['relative_rms']:.4f} | {p['chi2_per_sample']:.2f} "
                      f"| {p['gain_error']:+.4f} | {p['peak_measured_mm']:.2f} / {p['peak_model_mm']:.2f} |")
-    trend = fit.get("trend_gain_error_vs_force", {})
+    # Descriptive only (not used by the decision): the trend over every level, fitted and
+    # held out, since two fitted levels alone cannot show one.
+    trend = linear_trend(np.array([p["force_max_N"] for p in levels]),
+                         np.array([p["gain_error"] for p in levels]))
     windows = fit.get("residual_rms_by_time_window_mm", [])
     lines += [
         "",
-        f"- trend of the gain error with force (fitting levels): slope {trend.get('slope', 0):.3g} per N, "
-        f"t = {trend.get('t', 0):.2f} (|t| > 3: the response per newton changes with amplitude, "
-        "so superposition fails)",
+        f"- trend of the gain error with force (all {trend['n']} levels): slope {trend['slope']:.3g} per N, "
+        f"t = {trend['t']:.2f} (|t| > 3: the response per newton changes with amplitude, "
+        "so superposition fails; needs 3 levels or more)",
         "- residual RMS by eighth of the record (mm): " + ", ".join(f"{w:.3f}" for w in windows),
         f"- worst force level: {fit.get('worst_force_level_N', 'n/a')} N; worst time window: "
         f"{fit.get('worst_time_window', 'n/a')} (0 = start)",
