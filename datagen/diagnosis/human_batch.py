@@ -8,9 +8,10 @@ model's Ritz family of stiffness scales, ``datagen.human.reduced.ritz_modes``, w
 frequencies and T8 shapes match the exact modes to ~1e-6), Rayleigh damping anchored on its
 dominant mode, and optionally one human effect at its own strength.
 
-The recursion is the model's: average-acceleration modal Newmark with the effect's T8 force
-solved by a safeguarded scalar Newton iteration per step (``datagen.human.nonlinear``),
-written here row-wise because the model's routine shares one set of modes over its batch. With no effect it uses the model's exact IIR filter. A test holds both paths to
+The recursion is the model's own: average-acceleration modal Newmark with the effect's T8
+force solved by a safeguarded scalar Newton iteration per step
+(``datagen.human.nonlinear.modal_newmark_t8_nonlinear``, given one set of modes per row).
+With no effect it uses the model's exact IIR filter. A test holds both paths to
 ``HumanTrunk.simulate``.
 
 Effects are evaluated once per class per Newton iteration for all its rows, by giving one
@@ -25,12 +26,11 @@ from functools import lru_cache
 import numpy as np
 
 from datagen.human.newmark import modal_newmark_filter
+from datagen.human.nonlinear import modal_newmark_t8_nonlinear
 from datagen.human.reduced import ritz_modes
 from datagen.human.structure import dominant_mode, modal_damping_ratios, rayleigh_damping
 
 N_MODES = 20  # HumanTrunk's default
-_NEWTON_TOLERANCE_M = 1e-13
-_NEWTON_MAX_ITERATIONS = 60
 
 
 @lru_cache(maxsize=512)
@@ -79,7 +79,7 @@ def _nonlinear(rows, active, effects, strengths, forces, dt_s) -> np.ndarray:
     active = [active[i] for i in order]
     rep = lambda a: np.repeat(np.stack([a[g] for g in active]), T, axis=0)  # noqa: E731
     omega = rep([r[0] for r in rows])
-    c = 2.0 * rep([r[1] for r in rows]) * omega
+    damping_ratio = rep([r[1] for r in rows])
     phi = rep([r[2] for r in rows])
     stiffness = np.repeat([rows[g][3] for g in active], T)
     flexibility = np.repeat([rows[g][4] for g in active], T)
@@ -87,55 +87,10 @@ def _nonlinear(rows, active, effects, strengths, forces, dt_s) -> np.ndarray:
     classes = np.repeat(np.array([effects[g] for g in active], dtype=object), T)
     force = np.tile(forces, (len(active), 1))
     t8_force = _batched_t8_force(classes, strength, stiffness)
-    # The model's recursion (datagen.human.nonlinear.modal_newmark_t8_nonlinear), row-wise:
-    # folded Newmark predictor, then a safeguarded Newton solve for T8's displacement.
-    h = dt_s
-    k_eff = omega**2 + 2.0 * c / h + 4.0 / h**2
-    from_q, from_v, from_a = (4.0 / h**2 + 2.0 * c / h) / k_eff, (4.0 / h + c) / k_eff, 1.0 / k_eff
-    load_shape = phi / k_eff
-    gain = np.sum(phi * load_shape, axis=1) + flexibility
-    n_rows = force.shape[0]
-    q = np.zeros_like(omega)
-    v = np.zeros_like(omega)
-    u_t8, v_t8 = np.zeros(n_rows), np.zeros(n_rows)
-    f_nl, _, _ = t8_force(u_t8, v_t8)
-    net = force[:, 0] - f_nl
-    a = net[:, None] * phi
-    out = np.zeros((n_rows, n_t))
-    out[:, 0] = np.sum(q * phi, axis=1) + flexibility * net
-    two_over_h = 2.0 / h
-    for n in range(1, n_t):
-        q_free = q * from_q + v * from_v + a * from_a
-        u_free = np.sum(q_free * phi, axis=1)
-        f_ext = force[:, n]
-        u = u_free + gain * net
-        # A residual increasing in u brackets the root; Newton steps leaving the bracket
-        # (steep friction laws) are replaced by bisection, as in the model.
-        lower = np.full(n_rows, -np.inf)
-        upper = np.full(n_rows, np.inf)
-        for _ in range(_NEWTON_MAX_ITERATIONS):
-            vel = two_over_h * (u - u_t8) - v_t8
-            f_nl, df_du, df_dv = t8_force(u, vel)
-            residual = u - u_free - gain * (f_ext - f_nl)
-            lower = np.where(residual < 0.0, np.maximum(lower, u), lower)
-            upper = np.where(residual > 0.0, np.minimum(upper, u), upper)
-            newton = u - residual / (1.0 + gain * (df_du + two_over_h * df_dv))
-            bracketed = np.isfinite(lower) & np.isfinite(upper)
-            outside = bracketed & ((newton < lower) | (newton > upper))
-            midpoint = 0.5 * (np.where(bracketed, lower, 0.0) + np.where(bracketed, upper, 0.0))
-            u_next = np.where(outside, midpoint, newton)
-            step = u_next - u
-            u = u_next
-            if np.max(np.abs(step)) < _NEWTON_TOLERANCE_M:
-                break
-        net = (u - u_free) / gain
-        q_new = q_free + net[:, None] * load_shape
-        dq = q_new - q
-        a = (4.0 / h**2) * dq - (4.0 / h) * v - a
-        v = two_over_h * dq - v
-        q = q_new
-        u_t8, v_t8 = u, two_over_h * (u - u_t8) - v_t8
-        out[:, n] = np.sum(q * phi, axis=1) + flexibility * net
+    # The model's own recursion, with one set of modes per row.
+    modal, net = modal_newmark_t8_nonlinear(omega, damping_ratio, phi, force, dt_s, t8_force,
+                                            residual_flexibility=flexibility)
+    out = np.einsum("bmt,bm->bt", modal, phi) + flexibility[:, None] * net
     restore = np.empty(len(order), dtype=int)
     restore[order] = np.arange(len(order))
     return out.reshape(len(order), T, n_t)[restore].reshape(-1, n_t)

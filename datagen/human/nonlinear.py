@@ -20,14 +20,20 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
                                residual_flexibility=0.0):
     """``force_N`` (B, n_t); ``t8_force(u, v) -> (f, df/du, df/dv)`` on (B,) arrays.
 
-    T8's displacement is φ_T8·q plus ``residual_flexibility`` (m/N) times the net T8 force,
-    the quasi-static share of the truncated modes. Returns modal displacements
-    (B, n_modes, n_t) and the net T8 force F − f_nl (B, n_t).
+    The modes (``omega_rad_s``, ``damping_ratio``, ``phi_t8``) are (n_modes,), shared by the
+    batch, or (B, n_modes), one set per row (a diagnosis batches parameter sets this way);
+    ``residual_flexibility`` is a scalar or (B,). T8's displacement is φ_T8·q plus
+    ``residual_flexibility`` (m/N) times the net T8 force, the quasi-static share of the
+    truncated modes. Returns modal displacements (B, n_modes, n_t) and the net T8 force
+    F − f_nl (B, n_t).
     """
-    omega = np.asarray(omega_rad_s, float)
-    c = 2.0 * np.asarray(damping_ratio, float) * omega
-    phi = np.asarray(phi_t8, float)
     force = np.atleast_2d(np.asarray(force_N, float))
+    n_batch, n_t = force.shape
+    omega = np.asarray(omega_rad_s, float)
+    n_modes = omega.shape[-1]
+    omega = np.broadcast_to(omega, (n_batch, n_modes))
+    c = 2.0 * np.broadcast_to(np.asarray(damping_ratio, float), (n_batch, n_modes)) * omega
+    phi = np.broadcast_to(np.asarray(phi_t8, float), (n_batch, n_modes))
     h = dt_s
     k_eff = omega**2 + 2.0 * c / h + 4.0 / h**2
     # The Newmark predictor q_free = (m(4/h² q + 4/h v + a) + c(2/h q + v)) / k_eff, with its
@@ -35,20 +41,19 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     from_q, from_v, from_a = (4.0 / h**2 + 2.0 * c / h) / k_eff, (4.0 / h + c) / k_eff, 1.0 / k_eff
     load_shape = phi / k_eff
     # T8 displacement per newton of net force within one step: modal part plus residual.
-    gain = float(np.sum(phi * load_shape)) + residual_flexibility
-    n_batch, n_t = force.shape
-    q = np.zeros((n_batch, len(omega)))
+    gain = np.sum(phi * load_shape, axis=1) + np.asarray(residual_flexibility, float)
+    q = np.zeros((n_batch, n_modes))
     v = np.zeros_like(q)
     f_nl, _, _ = t8_force(np.zeros(n_batch), np.zeros(n_batch))
     net = np.zeros((n_t, n_batch))
     net[0] = force[:, 0] - f_nl
     a = net[0][:, None] * phi
-    out = np.zeros((n_t, n_batch, len(omega)))
+    out = np.zeros((n_t, n_batch, n_modes))
     u_t8, v_t8 = np.zeros(n_batch), np.zeros(n_batch)
     two_over_h = 2.0 / h
     for n in range(1, n_t):
         q_free = q * from_q + v * from_v + a * from_a
-        u_free = q_free @ phi
+        u_free = np.sum(q_free * phi, axis=1)
         f_ext = force[:, n]
         u = u_free + gain * net[n - 1]  # start from the last step's net force
         # Safeguarded Newton: the residual is increasing in u for every physical effect, so
