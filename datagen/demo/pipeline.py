@@ -68,8 +68,8 @@ def plan(quick: bool):
         ("trunk_views", "3D trunk views (FE nodes and elements, rods by active force)", trunk_views_step, ()),
         ("diagnosis_human", "hidden-effect diagnosis: human", diagnosis_step("human"), ()),
     ]
-    if not quick:
-        steps.append(("diagnosis_elephant", "hidden-effect diagnosis: elephant", diagnosis_step("elephant"), ()))
+    # The elephant diagnosis is not part of this build (docs/diagnosis.md says why), so the
+    # demo's hidden-effect diagnosis is the human one in both modes.
     return steps
 
 
