@@ -19,6 +19,8 @@ import time
 
 import numpy as np
 
+from datagen.benchtime import median_wall_and_cpu
+
 
 # Both wall-clock and process CPU time are recorded: on a shared, oversubscribed machine
 # the CPU time is the better estimate of the uncontended wall time (the code is
@@ -27,15 +29,10 @@ _CPU: dict[str, float] = {}
 
 
 def _median_time(fn, repeats: int, label: str | None = None) -> float:
-    times, cpu = [], []
-    for _ in range(repeats):
-        start, start_cpu = time.perf_counter(), time.process_time()
-        fn()
-        times.append(time.perf_counter() - start)
-        cpu.append(time.process_time() - start_cpu)
+    wall, cpu = median_wall_and_cpu(fn, repeats)
     if label:
-        _CPU[label] = float(np.median(cpu))
-    return float(np.median(times))
+        _CPU[label] = cpu
+    return wall
 
 
 def _forward(quick: bool) -> dict:

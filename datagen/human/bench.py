@@ -17,9 +17,10 @@ The demo's ``trunklab bench`` calls :func:`run`.
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
+
+from datagen.benchtime import median_wall_and_cpu
 
 from datagen.human.anthropometry import SUBJECTS
 from datagen.human.excitation import step_force
@@ -41,15 +42,10 @@ def _median_ms(fn, repeats: int, label: str | None = None) -> float:
     On a shared machine the CPU time is the better estimate of the uncontended wall time of
     single-threaded work, so both are reported.
     """
-    times, cpu = [], []
-    for _ in range(repeats):
-        start, start_cpu = time.perf_counter(), time.process_time()
-        fn()
-        times.append(time.perf_counter() - start)
-        cpu.append(time.process_time() - start_cpu)
+    wall, cpu = median_wall_and_cpu(fn, repeats)
     if label:
-        _CPU_MS[label] = 1e3 * float(np.median(cpu))
-    return 1e3 * float(np.median(times))
+        _CPU_MS[label] = 1e3 * cpu
+    return 1e3 * wall
 
 
 def run(quick: bool = False) -> dict:
