@@ -66,7 +66,7 @@ def check_row(row) -> list[dict]:
     them make a row unusable as a target; the derived mass is checked by :func:`mass_notes`.
     """
     force, d0 = float(row["force_max_N"]), float(row["overshoot_d0_mm"]) / 1000.0
-    stiffness, mass = float(row["K_N_per_m"]), float(row["M_kg"])
+    stiffness = float(row["K_N_per_m"])
     wn, wd, zeta = float(row["wn_Hz"]), float(row["wd_Hz"]), float(row["damping_ratio"])
     relations = (
         ("K_N_per_m", "K = force_max_N / d0", stiffness, force / d0),
