@@ -4,7 +4,8 @@ Layout of ``CKPT_DIR``:
 
 - ``config.json``: the surrogate spec (columns, transforms, network size), the training
   settings, the database's model, schema version and content hash, and the format version;
-- ``weights.pt``: a plain dict of tensors (network state and the normalisation statistics),
+- ``weights.pt``: a plain dict of tensors (network state, the normalisation statistics and
+  the output basis of :mod:`surrogates.basis`),
   written by ``torch.save`` and read back only with ``torch.load(weights_only=True)`` so a
   checkpoint can never run code;
 - ``metrics.json``: the loss curves, the early-stopping epoch and the held-out metrics.
@@ -29,31 +30,50 @@ from surrogates.features import Columns, Normaliser, decode_blocks, encode_block
 from surrogates.models.base import SurrogateSpec
 from surrogates.models.network import SurrogateNet
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2  # 2: the network predicts reduced outputs through ``output_basis``
 
 
 @dataclass
 class Surrogate:
-    """A trained network with the spec and statistics that give its numbers a meaning."""
+    """A trained network with the spec, statistics and output basis that give its numbers a
+    meaning. Prediction runs in float32 under ``torch.inference_mode``: the network, then one
+    matmul that expands the reduced outputs and undoes the normalisation together."""
 
     spec: SurrogateSpec
     net: SurrogateNet
     input_norm: Normaliser
     output_norm: Normaliser
     config: dict
+    output_basis: np.ndarray  # (n_reduced, n_outputs), orthonormal rows
+
+    def __post_init__(self):
+        self._expand = None
+
+    def _expansion(self, device):
+        if self._expand is None or self._expand[0].device != device:
+            # encoded = (r @ W) * scale + mean = r @ (W * scale) + mean
+            matrix = self.output_basis * self.output_norm.scale[None, :]
+            self._expand = (torch.as_tensor(matrix, dtype=torch.float32, device=device),
+                            torch.as_tensor(self.output_norm.mean, dtype=torch.float32, device=device))
+        return self._expand
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
-        """Encoded inputs → encoded outputs (both un-normalised)."""
+        """Encoded inputs → encoded outputs (both un-normalised), float32."""
         device = next(self.net.parameters()).device
+        matrix, shift = self._expansion(device)
         z = torch.as_tensor(self.input_norm.apply(x), dtype=torch.float32, device=device)
-        with torch.no_grad():
-            out = self.net(z).double().cpu().numpy()
-        return self.output_norm.undo(out)
+        with torch.inference_mode():
+            out = torch.addmm(shift, self.net(z), matrix)
+        return out.cpu().numpy()
 
     def predict(self, columns: Columns) -> Columns:
-        """Physical input columns → physical output columns (SI, the database's units)."""
+        """Physical input columns → physical output columns (SI, the database's units).
+
+        Time series come back as float32 (as the databases store them), other outputs as
+        float64."""
         x = encode_blocks(self.spec.inputs, columns)
-        return decode_blocks(self.spec.outputs, self.predict_features(x), columns)
+        # The feature matrix is this call's own: series are decoded in it, not copied.
+        return decode_blocks(self.spec.outputs, self.predict_features(x), columns, in_place=True)
 
 
 def save_checkpoint(out_dir: Path, surrogate: Surrogate, metrics: dict) -> None:
@@ -65,6 +85,7 @@ def save_checkpoint(out_dir: Path, surrogate: Surrogate, metrics: dict) -> None:
         "input_scale": torch.from_numpy(surrogate.input_norm.scale),
         "output_mean": torch.from_numpy(surrogate.output_norm.mean),
         "output_scale": torch.from_numpy(surrogate.output_norm.scale),
+        "output_basis": torch.from_numpy(np.ascontiguousarray(surrogate.output_basis)),
     }
     _atomic(out_dir / "weights.pt", lambda p: torch.save(tensors, p))
     config = {**surrogate.config, "format": CHECKPOINT_FORMAT, "spec": surrogate.spec.to_config()}
@@ -107,7 +128,10 @@ def load_surrogate(ckpt_dir: str | Path, device: str = "cpu") -> Surrogate:
         tensors = torch.load(weights_path, map_location="cpu", weights_only=True)
     except Exception as exc:  # unpickling refused or a corrupt file: both are bad input
         raise InputError(f"--ckpt {ckpt_dir}: weights.pt cannot be read safely ({exc.__class__.__name__})") from None
-    net = SurrogateNet(spec.n_inputs, spec.n_outputs, spec.hidden)
+    if not isinstance(tensors, dict) or "output_basis" not in tensors:
+        raise InputError(f"--ckpt {ckpt_dir}: weights.pt has no output_basis")
+    basis = tensors["output_basis"].numpy()
+    net = SurrogateNet(spec.n_inputs, basis.shape[0], spec.hidden)
     net.load_state_dict(tensors["state_dict"])
     net.to(device).eval()
     return Surrogate(
@@ -116,4 +140,5 @@ def load_surrogate(ckpt_dir: str | Path, device: str = "cpu") -> Surrogate:
         input_norm=Normaliser(tensors["input_mean"].numpy(), tensors["input_scale"].numpy()),
         output_norm=Normaliser(tensors["output_mean"].numpy(), tensors["output_scale"].numpy()),
         config=config,
+        output_basis=basis,
     )

@@ -20,7 +20,9 @@ import pyarrow.dataset as ds
 from datagen.errors import InputError
 
 #: The database schema versions this package reads.
-SUPPORTED_SCHEMA_VERSIONS = ("1",)
+#: Version 1 elephant databases store only the unsigned curvature norm, which the elephant
+#: surrogates and laws no longer use.
+SUPPORTED_SCHEMA_VERSIONS = ("2",)
 _META_PREFIX = "trunklab."
 #: Columns that name a sample when several rows share one subject or trunk, most specific
 #: grouping first; the split uses the first one present so no subject leaks across splits.

@@ -32,6 +32,9 @@ from surrogates.database import open_database
 from surrogates.metrics import heldout_errors, per_sample_error, region_errors
 from surrogates.models.base import check_columns
 
+#: Held-out rows timed against the physics, per model (see ``max_physics_rows``).
+TIMING_ROWS = {"human": 512, "elephant": 32}
+
 
 def evaluate_surrogate(
     ckpt_dir,
@@ -39,15 +42,18 @@ def evaluate_surrogate(
     physics=None,
     linear_laws=None,
     plot_path=None,
-    max_physics_rows: int = 32,
-    timing_repeats: int = 3,
+    max_physics_rows: int | None = None,
+    timing_repeats: int = 5,
     keep_arrays: bool = False,
 ) -> dict:
     """Held-out metrics of a checkpoint on a database (see the module docstring).
 
     ``physics``: a backend (:mod:`surrogates.physics`); default, the sweep that made the
     database. ``linear_laws``: the stereotypical-law baseline for elephant-inverse; default,
-    the laws of :mod:`datagen.elephant` fitted on the training split. ``keep_arrays`` adds the
+    the laws of :mod:`datagen.elephant` fitted on the training split. ``max_physics_rows``: how
+    many held-out rows are timed (default :data:`TIMING_ROWS` of the model: every held-out row
+    up to 512 for the millisecond human FE model, 32 for the rod model, which takes a good part
+    of a second per row). ``keep_arrays`` adds the
     held-out physics and surrogate outputs (numpy, not JSON) under ``arrays`` for plotting.
     """
     surrogate = load_surrogate(ckpt_dir)
@@ -89,7 +95,7 @@ def evaluate_surrogate(
 
     from surrogates.timing import time_against_physics
 
-    rows = _first_rows(truth, max_physics_rows)
+    rows = _first_rows(truth, max_physics_rows or TIMING_ROWS[spec.model])
     timing = time_against_physics(
         surrogate, physics, rows, repeats=timing_repeats, output_names=(*db.outputs, *db.series)
     )

@@ -4,7 +4,9 @@ Both sides get the same physical input columns and return physical output column
 surrogate's time includes encoding, normalisation and decoding, not only the network. Each
 side is timed ``repeats`` times in alternation (physics, surrogate, physics, ...) so a
 machine that slows down during the run slows both; the medians are reported. The surrogate,
-being microseconds per row, is run in an inner loop long enough (≥ 20 ms) to time reliably.
+being microseconds per row, is run in an inner loop long enough (≥ 0.2 s) to time reliably,
+on one torch thread under ``torch.inference_mode`` (:meth:`Surrogate.predict`). The result
+says what was timed: the rows, the outputs each side produced, and the threads.
 
 The physics' own outputs are compared with the database's, which checks that the batch that
 was timed is the computation that made the data.
@@ -20,7 +22,7 @@ from surrogates.checkpoint import Surrogate
 from surrogates.features import Columns
 
 
-def time_surrogate_call(surrogate: Surrogate, rows: Columns, min_seconds: float = 0.02) -> float:
+def time_surrogate_call(surrogate: Surrogate, rows: Columns, min_seconds: float = 0.2) -> float:
     import torch
 
     # One thread, as the physics runs in one process: intra-op threads on a small batch
@@ -41,7 +43,7 @@ def time_surrogate_call(surrogate: Surrogate, rows: Columns, min_seconds: float 
 
 
 def time_against_physics(
-    surrogate: Surrogate, physics, rows: Columns, repeats: int = 3, output_names=()
+    surrogate: Surrogate, physics, rows: Columns, repeats: int = 5, output_names=()
 ) -> dict:
     n = len(next(iter(rows.values())))
     physics_s, surrogate_s = [], []
@@ -56,7 +58,15 @@ def time_against_physics(
     computed = int(getattr(physics, "rows_computed", n) or n)
     physics_per_row = float(np.median(physics_s)) / computed
     surrogate_per_row = float(np.median(surrogate_s)) / n
+    physics_outputs = sorted(k for k in out if k in set(output_names)) if output_names else sorted(out)
     return {
+        "what": ("physics: the sweep adapter rerunning these rows as the sweep batches them; "
+                 "surrogate: predict() on the same rows, encoding and decoding included, "
+                 "one torch thread"),
+        "physics_outputs": physics_outputs,
+        "surrogate_outputs": [b.column for b in surrogate.spec.outputs],
+        "physics_outputs_not_predicted": sorted(set(physics_outputs)
+                                                - {b.column for b in surrogate.spec.outputs}),
         "batch_rows": int(n),
         "physics_rows_computed": computed,
         "repeats": int(max(1, repeats)),

@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+from surrogates.basis import fit_output_basis, reduced_weights
 from surrogates.checkpoint import Surrogate, save_checkpoint
 from surrogates.data import encode, iter_columns, iter_minibatches, load_split, split_for
 from surrogates.data import split_statistics
@@ -89,6 +90,7 @@ def train_surrogate(
     spec = build_spec(model_name, db)
     fractions = split_for(db, cfg.val_fraction, cfg.test_fraction)
     input_norm, output_norm, counts = split_statistics(db, spec, fractions)
+    basis, basis_report = fit_output_basis(db, spec, fractions, output_norm)
     device = pick_device()
 
     previous_determinism = torch.are_deterministic_algorithms_enabled()
@@ -98,15 +100,17 @@ def train_surrogate(
     try:
         torch.manual_seed(cfg.seed)
         rng = np.random.default_rng(cfg.seed)
-        net = SurrogateNet(spec.n_inputs, spec.n_outputs, spec.hidden).to(device)
-        weights = torch.as_tensor(_column_weights(spec), dtype=torch.float32, device=device)
-        row_bytes = 8 * (spec.n_inputs + spec.n_outputs)
+        net = SurrogateNet(spec.n_inputs, len(basis), spec.hidden).to(device)
+        # Trained in the reduced coordinates of the output basis (surrogates.basis).
+        weights = torch.as_tensor(reduced_weights(basis, _column_weights(spec)),
+                                  dtype=torch.float32, device=device)
+        row_bytes = 8 * (spec.n_inputs + len(basis))
         cached = (counts["train"] + counts["val"]) * row_bytes <= cfg.cache_limit_bytes
 
         def tensors(x, y):
             return (
                 torch.as_tensor(input_norm.apply(x), dtype=torch.float32, device=device),
-                torch.as_tensor(output_norm.apply(y), dtype=torch.float32, device=device),
+                torch.as_tensor(output_norm.apply(y) @ basis.T, dtype=torch.float32, device=device),
             )
 
         if cached:
@@ -172,6 +176,7 @@ def train_surrogate(
             net=net,
             input_norm=input_norm,
             output_norm=output_norm,
+            output_basis=basis,
             config={
                 "surrogate": model_name,
                 "train": asdict(cfg),
@@ -201,6 +206,7 @@ def train_surrogate(
         "train_seconds": seconds,
         "device": device,
         "cached_in_memory": cached,
+        "output_basis": basis_report,
         "heldout": test_errors,
         "history": history,
     }

@@ -17,6 +17,12 @@ batch). Model output and measured data go through exactly these functions.
   K_alpha > 0) and is parallel-transported along the backbone. The segment's
   arc length is recovered from its chord c and turning angle theta as
   c (theta/2) / sin(theta/2) (exact on a circular arc), so K = theta / arc.
+* :func:`segment_curvature_signed` (deg/m): the in-plane component K_alpha alone, signed by
+  the bending direction: > 0 when the segment turns towards the dorsal side (the +x, "P"
+  side of the trunk's sections, which the clamped base keeps body-fixed), < 0 towards the
+  ventral side. The norm K of Eq. 2 cannot tell a dorsal from a ventral bend, so a law
+  linear in dF_L (Eq. 12) only holds for it on one-direction reaches; K_alpha is linear
+  through zero in dF_L both ways.
 * :func:`tip_position`: the last centre.
 * :func:`movement_class`: "B" if some segment's curvature exceeds 20 deg/m at some time,
   "BE" if in addition some segment's length exceeds its initial length by 0.02 m, else
@@ -117,6 +123,11 @@ def segment_curvature(centres_m) -> np.ndarray:
     """Eq. 2: K = sqrt(K_alpha^2 + K_beta^2) per segment, deg/m, (..., n_sections - 1)."""
     k_alpha, k_beta = segment_curvature_components(centres_m)
     return np.hypot(k_alpha, k_beta)
+
+
+def segment_curvature_signed(centres_m) -> np.ndarray:
+    """Signed in-plane curvature K_alpha per segment, deg/m, > 0 bending dorsally (+x)."""
+    return segment_curvature_components(centres_m)[0]
 
 
 def tip_position(centres_m) -> np.ndarray:

@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyarrow as pa
 
-SCHEMA_VERSION = "1"
+# 2: elephant databases store the signed in-plane curvature beside its norm.
+SCHEMA_VERSION = "2"
 KEY_COLUMNS = ("sample_id", "condition_id", "status", "reason")
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"  # the simulation raised (solver failure, bad geometry, ...)

@@ -34,6 +34,11 @@ class SurrogateSpec:
     # Rows are used only where these columns are 0 (e.g. effect strengths for a calibrator
     # of the baseline model).
     zero_columns: tuple[str, ...] = ()
+    # Time-series outputs through a low-rank basis (:mod:`surrogates.basis`): at most this
+    # many principal components per series (0: the network outputs every sample), as few as
+    # reach ``series_tolerance`` relative L2 error on the training series.
+    series_rank: int = 0
+    series_tolerance: float = 1e-3
 
     @property
     def n_inputs(self) -> int:
@@ -63,6 +68,8 @@ class SurrogateSpec:
             "hidden": list(self.hidden),
             "output_weights": dict(self.output_weights),
             "zero_columns": list(self.zero_columns),
+            "series_rank": self.series_rank,
+            "series_tolerance": self.series_tolerance,
         }
 
     @classmethod
@@ -75,6 +82,8 @@ class SurrogateSpec:
             hidden=tuple(config["hidden"]),
             output_weights=dict(config.get("output_weights", {})),
             zero_columns=tuple(config.get("zero_columns", ())),
+            series_rank=int(config.get("series_rank", 0)),
+            series_tolerance=float(config.get("series_tolerance", 1e-3)),
         )
 
 

@@ -3,8 +3,10 @@
 Inputs are the commanded per-segment forces of the rod model of seed 001 (the dorsal–ventral
 longitudinal difference ΔF_L, the mean longitudinal force F_mL and the radial force F_R, one
 value per segment) and the trunk's stiffness profile, reach duration and effect strengths
-(:func:`context_blocks`). Moduli are learned as logarithms. Outputs are the per-segment curvature and length
-reached and the tip trajectory.
+(:func:`context_blocks`). Moduli are learned as logarithms. Outputs are the per-segment signed
+in-plane curvature (``curvature_signed_deg_per_m``, > 0 bending dorsally, see
+:func:`datagen.elephant.kinematics.segment_curvature_signed`) and length reached, and the tip
+trajectory.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from surrogates.database import Database
 from surrogates.models.base import SurrogateSpec, register, require, scalar, series
 
 FORCES = ("delta_force_longitudinal_N", "mean_force_longitudinal_N", "force_radial_N")
-SHAPE = ("curvature_deg_per_m", "segment_length_m")
+SHAPE = ("curvature_signed_deg_per_m", "segment_length_m")
 TIP = ("tip_x_m", "tip_z_m")
 REGIONS = ("youngs_modulus_proximal_Pa", "youngs_modulus_middle_Pa", "youngs_modulus_distal_Pa")
 

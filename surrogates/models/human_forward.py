@@ -9,6 +9,12 @@ The FE model is linear, so displacement is proportional to force: the series and
 learned per newton of peak force (``per:force_max_N``), which makes the baseline response
 independent of the force level and leaves the network only the nonlinear effects' share.
 The positive parameters are learned as logarithms so their loss is a relative error.
+
+The series goes through a low-rank basis (:mod:`surrogates.basis`): the responses of a
+population are a smooth family (a few modes, damped), so a few tens of principal components
+of the training responses span them to 0.1 %, the network predicts those coefficients, and
+one matmul makes the 4000 samples. With a compact network this keeps the surrogate's cost per
+row at a few microseconds, most of it writing the series out.
 """
 
 from __future__ import annotations
@@ -62,7 +68,9 @@ def build(db: Database) -> SurrogateSpec:
         model="human",
         inputs=inputs,
         outputs=tuple(outputs),
-        hidden=(256, 256, 256, 256),
+        hidden=(128, 128, 128),
+        series_rank=64,
+        series_tolerance=1e-3,
         # The series is the headline signal; its block gets the weight of all scalars.
         output_weights={SERIES: float(len(outputs) - 1)},
     )

@@ -24,7 +24,9 @@ FORCE_LISTS = ("delta_force_longitudinal_N", "mean_force_longitudinal_N", "force
 REGION_COLUMNS = ("youngs_modulus_proximal_Pa", "youngs_modulus_middle_Pa", "youngs_modulus_distal_Pa")
 TIP_SERIES = ("tip_x_m", "tip_z_m")
 SCALAR_OUTPUTS = ("tip_final_x_m", "tip_final_z_m", "volume_m3", "volume_change_max_rel")
-SHAPE_OUTPUTS = ("curvature_deg_per_m", "segment_length_m")
+# Per-segment shape of the final frame: the signed in-plane curvature (> 0 dorsal, the one
+# the laws and surrogates use), the unsigned norm of seed 001's Eq. 2, and the length.
+SHAPE_OUTPUTS = ("curvature_signed_deg_per_m", "curvature_deg_per_m", "segment_length_m")
 # A segment shorter than half or longer than twice its rest length means a collapsed or torn
 # truss: the axial-rod model has left the regime it stands for, so the row is not ok.
 SEGMENT_STRETCH_LIMITS = (0.5, 2.0)
@@ -222,6 +224,7 @@ class ElephantAdapter(Adapter):
             if outputs["scalars"]:
                 volume = kinematics.trunk_volume(positions)
                 out.update({
+                    "curvature_signed_deg_per_m": kinematics.segment_curvature_signed(centres[-1]),
                     "curvature_deg_per_m": kinematics.segment_curvature(centres[-1]),
                     "segment_length_m": kinematics.segment_lengths(centres[-1]),
                     "tip_final_x_m": tip[-1, 0], "tip_final_z_m": tip[-1, 2],

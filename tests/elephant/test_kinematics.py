@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from datagen.elephant import ElephantTrunk, movement_class, segment_curvature, segment_lengths
-from datagen.elephant.kinematics import segment_curvature_components, trunk_volume
+from datagen.elephant.kinematics import segment_curvature_components, segment_curvature_signed, trunk_volume
 
 
 def arc(kappa_per_m, spacing_m=0.2, n=10):
@@ -26,6 +26,32 @@ def test_circular_arc_curvature_and_length(kappa):
     k_alpha, k_beta = segment_curvature_components(c)
     assert k_alpha == pytest.approx(np.full(9, np.degrees(kappa)), rel=1e-9)  # dorsal bend > 0
     assert np.abs(k_beta).max() < 1e-9
+
+
+def s_curve(kappa_per_m, spacing_m=0.2, n=10, turn=5):
+    """Two tangent circular arcs in the x-z plane: sections 0..turn bend dorsally (+x) with
+    curvature kappa, the rest ventrally with -kappa (point-symmetric about section ``turn``)."""
+    first = arc(kappa_per_m, spacing_m, turn + 1)
+    # The second arc is the first rotated by pi about the turn point, walked outward.
+    mirrored = 2 * first[-1] - first[::-1]
+    return np.concatenate([first, mirrored[1 : n - turn]])
+
+
+def test_signed_curvature_tells_dorsal_from_ventral():
+    kappa = 1.5
+    dorsal = arc(kappa)
+    ventral = dorsal * np.array([-1.0, 1.0, 1.0])  # mirror image through the y-z plane
+    expected = np.full(9, np.degrees(kappa))
+    assert segment_curvature_signed(dorsal) == pytest.approx(expected, rel=1e-9)
+    assert segment_curvature_signed(ventral) == pytest.approx(-expected, rel=1e-9)
+    assert segment_curvature(ventral) == pytest.approx(expected, rel=1e-9)  # the norm cannot
+    # One reach bending both ways: the sign flips at the inflection, the norm does not.
+    signed, norm = segment_curvature_signed(s_curve(kappa)), segment_curvature(s_curve(kappa))
+    assert np.all(signed[:5] > 0) and np.all(signed[5:] < 0) and np.all(norm > 0)
+    # Away from the inflection section the section tangents are exact (neighbours on one
+    # arc); the two segments that meet there see a chord, not the tangent, at that section.
+    away = np.r_[0:4, 6:9]
+    assert signed[away] == pytest.approx(np.degrees(kappa) * np.sign(signed[away]), rel=1e-9)
 
 
 def test_curvature_invariant_under_rigid_motion_and_batched():

@@ -51,7 +51,7 @@ def test_failed_rows_get_nan_outputs_and_fixed_length_series():
 def test_metadata_round_trip(tmp_path):
     db = make_db(tmp_path, provenance={"seed": 9, "sampler": "lhs"})
     meta = decode_metadata(pq.read_schema(shard_path(db, 0)))
-    assert meta["schema_version"] == "1" and meta["model"] == "human"
+    assert meta["schema_version"] == "2" and meta["model"] == "human"
     assert meta["inputs"] == ["mass_kg", "forces_N"] and meta["outputs"] == ["d0_mm"]
     assert meta["series"] == ["x_mm"] and meta["labels"] == ["subject"]
     assert meta["provenance"] == {"seed": 9, "sampler": "lhs"}
@@ -112,7 +112,7 @@ def test_pandas_polars_duckdb_read_it_as_is(tmp_path):
     assert value[0] == pytest.approx(2 * 2)  # 1-based: x_mm[3] is element 2 of sample 2
     kv = duckdb.sql(f"SELECT key, value FROM parquet_kv_metadata('{shard_path(db, 0)}')").fetchall()
     decoded = {k.decode(): v.decode() for k, v in kv}
-    assert decoded["trunklab.schema_version"] == "1"
+    assert decoded["trunklab.schema_version"] == "2"
     assert json.loads(decoded["trunklab.series"]) == ["x_mm"]
 
 

@@ -43,7 +43,7 @@ def test_an_empty_split(capsys, tmp_path):
 
 
 def test_a_database_of_another_schema_version(capsys, tmp_path):
-    db = write_elephant_db(tmp_path / "db", n_trunks=20, schema_version="2")
+    db = write_elephant_db(tmp_path / "db", n_trunks=20, schema_version="1")
     code, err = _run(capsys, "train", "--db", str(db), "--model", "elephant-forward", "--out", str(tmp_path / "c"))
     assert "schema_version" in _one_line_error(code, err)
 
@@ -52,7 +52,7 @@ def test_a_checkpoint_of_another_schema_version(capsys, human_forward_ckpt, huma
     ckpt = tmp_path / "old"
     shutil.copytree(human_forward_ckpt, ckpt)
     config = json.loads((ckpt / "config.json").read_text())
-    config["database"]["schema_version"] = "0"
+    config["database"]["schema_version"] = "1"  # the unsigned-curvature schema
     (ckpt / "config.json").write_text(json.dumps(config))
     code, err = _run(capsys, "eval", "--ckpt", str(ckpt), "--db", str(human_db), "--json", str(tmp_path / "o.json"))
     assert "schema_version" in _one_line_error(code, err)

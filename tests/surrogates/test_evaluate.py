@@ -47,7 +47,7 @@ def test_the_laws_baseline_recovers_a_shape_made_by_linear_laws():
     radial = 5.0 + 0.2 * delta - 0.5 * mean  # Eq. 14 holds exactly
     curvature = 1.0 + 0.8 * delta + 0.1 * radial - 0.05 * mean
     length = 0.2 + 1e-4 * radial - 2e-4 * mean + 1e-5 * delta
-    train = {"curvature_deg_per_m": curvature, "segment_length_m": length,
+    train = {"curvature_signed_deg_per_m": curvature, "segment_length_m": length,
              "delta_force_longitudinal_N": delta, "mean_force_longitudinal_N": mean,
              "force_radial_N": radial}
     forces = StereotypicalLawsBaseline().fit(train).forces(train)

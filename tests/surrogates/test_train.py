@@ -31,7 +31,7 @@ def test_same_seed_same_weights_other_seed_other_weights(elephant_db, tmp_path):
 
 def test_checkpoint_carries_its_contract_and_round_trips(human_forward_ckpt, human_db):
     config = json.loads((human_forward_ckpt / "config.json").read_text())
-    assert config["database"]["schema_version"] == "1"
+    assert config["database"]["schema_version"] == "2"
     assert config["database"]["content_sha256"] == "human-fixture-240"
     assert config["spec"]["name"] == "human-forward"
     metrics = json.loads((human_forward_ckpt / "metrics.json").read_text())
@@ -82,7 +82,7 @@ def test_elephant_forward_beats_the_mean_predictor_when_streamed(elephant_db, tm
                               progress=False, config=TrainConfig(cache_limit_bytes=0))
     assert metrics["cached_in_memory"] is False
     baseline = _mean_predictor_errors(load_surrogate(tmp_path / "ef"), elephant_db)
-    for key in ("curvature_deg_per_m_rel", "segment_length_m_rel"):
+    for key in ("curvature_signed_deg_per_m_rel", "segment_length_m_rel"):
         assert metrics["heldout"][key] < 0.5 * baseline[key], key
 
 

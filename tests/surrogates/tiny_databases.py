@@ -26,7 +26,7 @@ SEGMENT_LENGTH_M = 0.2
 
 
 def _write(out: Path, model: str, columns: dict, inputs, outputs, series, n_shards=3,
-           schema_version="1", drop=()):
+           schema_version="2", drop=()):
     out.mkdir(parents=True, exist_ok=True)
     (out / "data").mkdir(exist_ok=True)
     n = len(columns["sample_id"])
@@ -155,11 +155,12 @@ def write_elephant_db(out: Path, n_trunks=300, seed=0, **kw) -> Path:
                 status=np.array(["ok"] * n, dtype=object), reason=np.array([""] * n, dtype=object),
                 youngs_modulus_base_Pa=youngs, stiffness_gradient=gradient,
                 delta_force_longitudinal_N=delta, mean_force_longitudinal_N=mean,
-                force_radial_N=radial, curvature_deg_per_m=curvature, segment_length_m=length,
+                force_radial_N=radial, curvature_signed_deg_per_m=curvature,
+                curvature_deg_per_m=np.abs(curvature), segment_length_m=length,
                 tip_x_m=tip_x, tip_z_m=tip_z)
     inputs = ["youngs_modulus_base_Pa", "stiffness_gradient", "delta_force_longitudinal_N",
               "mean_force_longitudinal_N", "force_radial_N"]
-    series = ["curvature_deg_per_m", "segment_length_m", "tip_x_m", "tip_z_m"]
+    series = ["curvature_signed_deg_per_m", "curvature_deg_per_m", "segment_length_m", "tip_x_m", "tip_z_m"]
     return _write(Path(out), "elephant", cols, inputs, [], series, **kw)
 
 
@@ -194,5 +195,6 @@ class ElephantFixturePhysics:
             np.asarray(columns["stiffness_gradient"]),
         )
         tip_x, tip_z = tip_path(curvature, length)
-        return {"curvature_deg_per_m": curvature, "segment_length_m": length,
+        return {"curvature_signed_deg_per_m": curvature, "curvature_deg_per_m": np.abs(curvature),
+                "segment_length_m": length,
                 "tip_x_m": tip_x, "tip_z_m": tip_z}

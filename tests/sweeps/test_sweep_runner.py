@@ -93,7 +93,7 @@ def test_metadata_and_card(tmp_path):
     out = run(defn, tmp_path / "db")
     info = open_dataset(out)
     meta = info.metadata
-    assert meta["schema_version"] == "1" and meta["model"] == "human"
+    assert meta["schema_version"] == "2" and meta["model"] == "human"
     assert meta["series"] == ["displacement_mm"]
     assert "peak_displacement_mm" in meta["outputs"] and "mass_kg" in meta["inputs"]
     import hashlib
