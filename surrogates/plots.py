@@ -3,7 +3,7 @@
 Panels: for a time-series output, the physics and the surrogate on the held-out samples with
 the median, worst and best error; for every other output, surrogate against physics with the
 identity line; for elephant-inverse, the per-segment curvature MAE reached by the surrogate's
-forces and by the linear laws' forces.
+forces, by the linear laws' and by the quadratic laws' (log scale).
 """
 
 from __future__ import annotations
@@ -74,11 +74,14 @@ def _scatter_panel(ax, block, truth, prediction):
 
 
 def _segments_panel(ax, result):
-    sur = np.asarray(result["curvature_mae_surrogate"])
-    lin = np.asarray(result["curvature_mae_linear_laws"])
-    seg = np.arange(1, len(sur) + 1)
-    ax.bar(seg - 0.2, lin, width=0.4, label="linear laws")
-    ax.bar(seg + 0.2, sur, width=0.4, label="surrogate")
+    sets = [(label, np.asarray(result[f"curvature_mae_{key}"]))
+            for label, key in (("linear laws", "linear_laws"), ("quadratic laws", "quadratic_laws"),
+                               ("surrogate", "surrogate")) if f"curvature_mae_{key}" in result]
+    seg = np.arange(1, len(sets[0][1]) + 1)
+    width = 0.8 / len(sets)
+    for k, (label, mae) in enumerate(sets):
+        ax.bar(seg + (k - (len(sets) - 1) / 2) * width, mae, width=width, label=label)
+    ax.set_yscale("log")
     ax.set_xlabel("segment (base → tip)")
     ax.set_ylabel("curvature MAE (deg/m)")
     ax.set_title("forces driving the physics", fontsize=9)

@@ -6,10 +6,10 @@ a distal segment's curvature depends on the forces of the segments below it thro
 rod's mechanics, which one linear law per segment cannot express. The stiffness profile is an
 input because the same shape needs different forces on a stiffer trunk.
 
-The recorded curvature is unsigned (the norm of its components, seed 001), so a segment bent
-by +ΔF_L and one bent by −ΔF_L look alike. When the database records the final tip position
-(``tip_final_x_m``, ``tip_final_z_m``), it is part of the desired shape, the reach target,
-and tells the network which way the trunk bends; the linear laws have no such input.
+The desired curvature is the signed in-plane one (``curvature_signed_deg_per_m``, > 0
+bending dorsally), so a segment bent by +ΔF_L and one bent by −ΔF_L differ; the unsigned norm
+of seed 001's Eq. 2 made them alike. When the database records the final tip position
+(``tip_final_x_m``, ``tip_final_z_m``), it is part of the desired shape too: the reach target.
 """
 
 from __future__ import annotations

@@ -32,11 +32,15 @@ def test_elephant_inverse_is_judged_by_the_forces_it_makes_the_physics_reach(ele
     physics = ElephantFixturePhysics()
     result = evaluate_surrogate(tmp_path / "ei", elephant_db, physics=physics, timing_repeats=1)
     n_seg = 9
-    for key in ("curvature_mae_surrogate", "curvature_mae_linear_laws", "curvature_mae_database_forces"):
+    for key in ("curvature_mae_surrogate", "curvature_mae_linear_laws",
+                "curvature_mae_quadratic_laws", "curvature_mae_database_forces"):
         assert len(result[key]) == n_seg
     # the recorded forces reproduce the desired shape: the comparison's floor is zero
     assert max(result["curvature_mae_database_forces"]) < 1e-4
     assert result["n_trials_driven"] > 0
+    # the fixture's curvature has a dF_L x F_mL term (tiny_databases.elephant_shape): a
+    # second-order law holds it, a linear one cannot
+    assert np.mean(result["curvature_mae_quadratic_laws"]) < np.mean(result["curvature_mae_linear_laws"])
 
 
 def test_the_laws_baseline_recovers_a_shape_made_by_linear_laws():
