@@ -114,6 +114,7 @@ def run_sweep(
     if client is not None:
         results = iter_dask(todo, client)
     elif workers > 1 and len(todo) > 1:
+        adapter.warm(definition)  # before the fork: every worker inherits the caches
         results = iter_pool(todo, min(workers, len(todo)))
     else:
         results = iter_serial(todo)

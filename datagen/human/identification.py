@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -45,7 +46,33 @@ class ResponseFeatures:
         return asdict(self)
 
 
-def _local_extremum(t: np.ndarray, y: np.ndarray, i: int, half_width: int) -> tuple[float, float]:
+def _polyfit_parabola(tau: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.polyfit(tau, y, 2)
+
+
+@lru_cache(maxsize=64)
+def _parabola_solver(dt_s: float, first_offset: int, width: int) -> np.ndarray:
+    """Pseudo-inverse (3, width) of the Vandermonde matrix of a uniform window."""
+    grid = (first_offset + np.arange(width)) * dt_s
+    return np.linalg.pinv(np.vander(grid, 3))
+
+
+class _UniformParabola:
+    """Least-squares parabolas on a uniform grid, one cached pseudo-inverse per window shape.
+
+    Equal to ``np.polyfit(tau, y, 2)`` to round-off, at a small fraction of its overhead,
+    for samples at t_k = t_0 + k·dt (the window's offsets are then whole steps).
+    """
+
+    def __init__(self, dt_s: float):
+        self.dt_s = dt_s
+
+    def __call__(self, tau: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return _parabola_solver(self.dt_s, int(round(tau[0] / self.dt_s)), len(tau)) @ y
+
+
+def _local_extremum(t: np.ndarray, y: np.ndarray, i: int, half_width: int,
+                    fit=_polyfit_parabola) -> tuple[float, float]:
     """Vertex of a least-squares parabola through the samples around index ``i``.
 
     With ``half_width`` 1 this is the classic three-point interpolation; wider windows average
@@ -55,14 +82,14 @@ def _local_extremum(t: np.ndarray, y: np.ndarray, i: int, half_width: int) -> tu
     if hi - lo < 3:
         return float(t[i]), float(y[i])
     tau = t[lo:hi] - t[i]
-    c2, c1, c0 = np.polyfit(tau, y[lo:hi], 2)
+    c2, c1, c0 = fit(tau, y[lo:hi])
     if c2 == 0 or abs(-c1 / (2 * c2)) > tau[-1] - tau[0]:
         return float(t[i]), float(y[i])
     vertex = -c1 / (2.0 * c2)
     return float(t[i] + vertex), float(c0 - c1 * c1 / (4.0 * c2))
 
 
-def _extrema(t, oscillation, start, threshold, half_width) -> list[tuple[float, float]]:
+def _extrema(t, oscillation, start, threshold, half_width, fit=_polyfit_parabola) -> list[tuple[float, float]]:
     """Alternating extrema (time, value) of ``oscillation`` from the first peak at ``start``.
 
     Lobes are separated by sign changes with hysteresis: the sign only flips once the signal
@@ -71,7 +98,7 @@ def _extrema(t, oscillation, start, threshold, half_width) -> list[tuple[float, 
     x = oscillation[start:]
     sign = np.where(x > threshold, 1, np.where(x < -threshold, -1, 0))
     if not sign.any():
-        return [_local_extremum(t, oscillation, start, half_width)]
+        return [_local_extremum(t, oscillation, start, half_width, fit)]
     # Carry the last definite sign through the noise band.
     index = np.where(sign != 0, np.arange(len(sign)), 0)
     np.maximum.accumulate(index, out=index)
@@ -86,7 +113,7 @@ def _extrema(t, oscillation, start, threshold, half_width) -> list[tuple[float, 
         k = lobe[np.argmax(held[lobe[0]] * x[lobe])]
         if k == len(x) - 1 and lobe is lobes[-1]:
             break  # the signal ends inside this lobe: its extremum is not seen
-        found.append(_local_extremum(t, oscillation, start + k, half_width))
+        found.append(_local_extremum(t, oscillation, start + k, half_width, fit))
     return found
 
 
@@ -113,7 +140,10 @@ def _final_level(extrema: list[tuple[float, float]], fallback: float) -> float:
     return fallback if denom == 0 else (p0 * p2 - p1 * p1) / denom
 
 
-def identify_response(t_s, displacement_m, force_N) -> ResponseFeatures:
+def identify_response(t_s, displacement_m, force_N, uniform_time: bool = False) -> ResponseFeatures:
+    """Features of one trial. ``uniform_time=True`` promises t_k = t_0 + k·dt (a simulated
+    trial) and fits the extremum parabolas with cached pseudo-inverses: the same features to
+    round-off, several times faster. The default fits each with ``np.polyfit``."""
     t = np.asarray(t_s, float)
     x = np.asarray(displacement_m, float)
     f = np.asarray(force_N, float)
@@ -129,15 +159,18 @@ def identify_response(t_s, displacement_m, force_N) -> ResponseFeatures:
     # A window of ±2% of the time to the first peak (at least one sample) smooths noise
     # without flattening the extremum.
     half_width = max(1, int(0.02 * t[peak] / dt)) if noise > 0 else 1
-    _, d0 = _local_extremum(t, x, peak, half_width)
+    if uniform_time and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=0):
+        raise InputError("t_s: uniform_time=True needs uniformly spaced samples")
+    fit = _UniformParabola(dt) if uniform_time else _polyfit_parabola
+    _, d0 = _local_extremum(t, x, peak, half_width, fit)
     if not (force_max > 0 and d0 > 0):
         raise InputError("force_N/displacement_m: no positive step response to identify")
     final = float(np.mean(tail))
     for _ in range(3):  # the extrema define the final level, which defines the extrema
         threshold = max(_NOISE_FACTOR * noise, _MIN_FRACTION * abs(d0 - final))
-        kept = _leading(_extrema(t, x - final, peak, threshold, half_width), threshold)
+        kept = _leading(_extrema(t, x - final, peak, threshold, half_width, fit), threshold)
         final += _final_level(kept, 0.0)
-    kept = _leading(_extrema(t, x - final, peak, threshold, half_width), threshold)
+    kept = _leading(_extrema(t, x - final, peak, threshold, half_width, fit), threshold)
     if len(kept) < 2:
         raise InputError("displacement_m: fewer than two oscillation extrema above the noise; cannot identify")
     times = np.array([e[0] for e in kept])

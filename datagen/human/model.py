@@ -42,11 +42,15 @@ class HumanResponse:
 
 class HumanTrunk:
     def __init__(self, anthropometry: Anthropometry, params: TrunkParameters = TrunkParameters(),
-                 effects: tuple[Effect, ...] = (), n_modes: int = 20):
+                 effects: tuple[Effect, ...] = (), n_modes: int = 20, modal_solver=None):
         self.anthropometry = anthropometry
         self.params = params
         self.effects = tuple(effects)
         self.n_modes = n_modes
+        # None: the exact sparse eigen-solve (``trunk_modes``). Otherwise an object with
+        # ``modes(anthropometry, stiffness_scale, n_modes) -> Modes`` and
+        # ``t8_dof(anthropometry) -> int`` (e.g. ``population_basis.ReducedBasisModes``).
+        self.modal_solver = modal_solver
 
     # --- validation and cached pieces -------------------------------------------------
     def _validated(self) -> None:
@@ -66,14 +70,25 @@ class HumanTrunk:
 
     @cached_property
     def modes(self) -> Modes:
-        self.structure  # validates and builds the structure first
-        base = trunk_modes(self.anthropometry, float(self.params.stiffness_scale), self.n_modes)
+        if self.modal_solver is None:
+            self.structure  # validates and builds the structure first
+            base = trunk_modes(self.anthropometry, float(self.params.stiffness_scale), self.n_modes)
+        else:  # the solver needs no assembled structure: validate only
+            self._validated()
+            base = self.modal_solver.modes(self.anthropometry, float(self.params.stiffness_scale), self.n_modes)
         return base.scaled(self.params.mass_scale)
+
+    @cached_property
+    def t8_dof(self) -> int:
+        """Index of T8's anterior translation among the free DOFs."""
+        if self.modal_solver is None:
+            return self.structure.t8_dof
+        return self.modal_solver.t8_dof(self.anthropometry)
 
     @cached_property
     def rayleigh_coefficients(self) -> tuple[float, float]:
         """(α, β) of C = αM + βK with the mass and stiffness scales applied."""
-        dominant = dominant_mode(self.modes, self.structure.t8_dof)
+        dominant = dominant_mode(self.modes, self.t8_dof)
         return rayleigh_damping(self.params.damping_ratio, float(self.modes.omega_rad_s[dominant]))
 
     @cached_property
@@ -138,7 +153,7 @@ class HumanTrunk:
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise InputError(f"dt_s: {dt_s!r} must be positive")
         modes = self.modes
-        phi_t8 = modes.shapes[self.structure.t8_dof]
+        phi_t8 = modes.shapes[self.t8_dof]
         active = [e for e in self.effects if not e.is_null]
         if active:
             from datagen.effects.human import HumanEffectContext
@@ -184,7 +199,7 @@ class HumanTrunk:
     @cached_property
     def residual_flexibility(self) -> float:
         """T8 flexibility (m/N) of the truncated modes, applied quasi-statically."""
-        return self.modes.residual_t8_flexibility(self.structure.t8_dof)
+        return self.modes.residual_t8_flexibility(self.t8_dof)
 
     def _node_translations(self, modal_displacement: np.ndarray, net_force: np.ndarray) -> np.ndarray:
         structure, modes = self.structure, self.modes

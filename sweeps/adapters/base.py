@@ -112,6 +112,10 @@ class Adapter(ABC):
         """Outputs and series of one (sample, condition); raise on failure."""
         raise NotImplementedError
 
+    def warm(self, definition) -> None:
+        """Build the per-process caches every shard of ``definition`` uses, so that a local
+        pool's forked workers inherit them instead of each building its own."""
+
     def configuration(self, definition) -> dict:
         """Model configuration recorded in the provenance metadata."""
         return {"base": dict(definition.base), "task": dict(definition.task),

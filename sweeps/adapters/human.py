@@ -25,6 +25,9 @@ FEATURES = (("d0_m", "d0_mm", 1e3), ("K_N_per_m", "K_N_per_m", 1.0), ("M_kg", "M
             ("damping_ratio", "damping_ratio_identified", 1.0))
 SERIES = ("t8_displacement_mm", "force_N")
 RUNAWAY_M = 1.0  # a T8 displacement of a metre is no longer a small-displacement response
+# "population_basis": the reduced-basis eigen-solve of datagen.human.population_basis (exact
+# solve outside its box); "exact": the sparse shift-invert solve of every subject.
+MODAL_SOLVERS = ("population_basis", "exact")
 
 
 class HumanAdapter(Adapter):
@@ -37,7 +40,9 @@ class HumanAdapter(Adapter):
         subject = table.take_str("subject", default=None, choices=SUBJECT_NAMES)
         base = {"subject": subject, "calibrated": table.take_bool("calibrated", default=True),
                 "sex": table.take_str("sex", default="male", choices=("male", "female")),
-                "n_modes": table.take_int("n_modes", default=20, minimum=1)}
+                "n_modes": table.take_int("n_modes", default=20, minimum=1),
+                "modal_solver": table.take_str("modal_solver", default="population_basis",
+                                               choices=MODAL_SOLVERS)}
         for key in ("age_y", "mass_kg", "height_cm"):
             value = table.take_float(key, default=None)
             spec = SPECS[key]
@@ -130,7 +135,20 @@ class HumanAdapter(Adapter):
         params = TrunkParameters(row["stiffness_scale"], row["mass_scale"], row["damping_ratio"])
         strengths = [(c, row[c]) for c in effect_columns(definition) if c in row]
         return HumanTrunk(person, params, effects=effects_of("human", strengths, make_effect),
-                          n_modes=definition.base["n_modes"])
+                          n_modes=definition.base["n_modes"], modal_solver=self._modal_solver(definition))
+
+    @staticmethod
+    def _modal_solver(definition):
+        if definition.base.get("modal_solver", "population_basis") == "exact":
+            return None
+        from datagen.human.population_basis import ReducedBasisModes
+
+        return ReducedBasisModes()
+
+    def warm(self, definition) -> None:
+        solver = self._modal_solver(definition)
+        if solver is not None:
+            solver.warm(definition.base["sex"])
 
     def _force(self, task, force_max_N, rise_time_s):
         from datagen.human import half_sine_force, step_force
@@ -179,7 +197,7 @@ class HumanAdapter(Adapter):
             if outputs["scalars"]:
                 row["static_stiffness_N_per_m"] = trunk.static_t8_stiffness_N_per_m
                 try:
-                    features = identify_response(t, x_m, forces[b]).as_dict()
+                    features = identify_response(t, x_m, forces[b], uniform_time=True).as_dict()
                 except (InputError, ValueError, FloatingPointError) as exc:
                     row.update(status=STATUS_FAILED, reason=f"identification: {exc}")
                 else:
