@@ -5,9 +5,17 @@
 ``run_sweep`` (sampling, simulation, atomic shard writes, dataset card) into a fresh
 directory; engines run the same definition one after the other in this process, and their
 content hashes must agree. Human samples are subjects with 3 force levels each, T8 series
-kept (2 s at 2 kHz, the model's calibration not called); elephant samples are one 2 s reach
-each on the uniform 1e6 Pa trunk. Scaling efficiency is (t_1 / t_2) / 2. The 1-minute load
-average is recorded before and after: on a shared machine, other work changes the figures.
+kept (2 s at 2 kHz, the model's calibration not called, the sweep's default
+``modal_solver = "population_basis"``); elephant samples are one 2 s reach each on the
+uniform 1e6 Pa trunk. Scaling efficiency is (t_1 / t_2) / 2. The 1-minute load average is
+recorded before and after: on a shared machine, other work changes the figures.
+
+What the times include: each whole ``run_sweep``, with its pool start (fork) or its Dask
+client connection. They exclude the start of the ``LocalCluster`` itself (reported
+separately, ``dask_cluster_start_s``) and the per-process caches (the human population
+basis, the imported model code), which the untimed warm-up run builds: the local pool forks
+from a parent that holds them, the Dask workers keep theirs between runs. The human per-sample
+physics cost is reported separately (``human_physics_ms``), measured in-process on CPU time.
 """
 
 from __future__ import annotations
@@ -113,6 +121,44 @@ def _same_data_on_every_engine(text: str, root: Path, cluster) -> bool:
     return len(digests) == 1
 
 
+def human_physics_ms(n: int = 32) -> dict:
+    """CPU ms per human subject (3 force levels) and per response, split into the modal
+    solve (both solvers), the simulation and the identification, in this process."""
+    import numpy as np
+
+    from datagen.human import Anthropometry, HumanTrunk, TrunkParameters, identify_response, step_force
+    from datagen.human.population_basis import ReducedBasisModes, population_basis
+    from datagen.human.structure import trunk_modes
+
+    rng = np.random.default_rng(4)
+    people = [Anthropometry(30.0, rng.uniform(19, 28) * h**2 / 1e4, h) for h in rng.normal(175, 7, n)]
+    scales = 1.8 * np.exp(rng.normal(0, 0.2, n))
+    population_basis("male")
+    t, unit = step_force(1.0, 2.0, 0.010, 2000.0)
+    forces = np.stack([level * unit for level in (90.0, 100.0, 120.0)])
+
+    def cpu_ms(job) -> float:
+        start = time.process_time()
+        for k in range(n):
+            job(k)
+        return 1e3 * (time.process_time() - start) / n
+
+    from sweeps.execution import single_threaded_blas
+
+    with single_threaded_blas():
+        exact = cpu_ms(lambda k: trunk_modes(people[k], float(scales[k]), 20))
+        trunks = [HumanTrunk(p, TrunkParameters(float(s), 0.35, 0.25), modal_solver=ReducedBasisModes())
+                  for p, s in zip(people, scales)]
+        reduced = cpu_ms(lambda k: trunks[k].modes)
+        responses = []
+        simulate = cpu_ms(lambda k: responses.append(trunks[k].simulate(forces).t8_displacement_m))
+        identify = cpu_ms(lambda k: [identify_response(t, x, f, uniform_time=True)
+                                     for x, f in zip(responses[k], forces)])
+    return {"modal_solve_exact_ms": exact, "modal_solve_population_basis_ms": reduced,
+            "simulate_3_levels_ms": simulate, "identify_per_response_ms": identify / 3,
+            "physics_per_subject_ms": reduced + simulate + identify, "n_subjects": n}
+
+
 def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
     root = root / name
     root.mkdir()
@@ -167,14 +213,19 @@ def parquet_write(quick: bool) -> dict:
 def run(quick: bool = True) -> dict:
     from distributed import LocalCluster
 
-    n_human, n_elephant, repeats = (8, 8, 1) if quick else (24, 24, 3)
+    # Enough samples that pool and cluster start-up and per-shard overhead are amortised;
+    # eight human shards (four per worker) keep the tail short.
+    n_human, n_elephant, repeats = (128, 16, 1) if quick else (512, 48, 3)
     load_before = os.getloadavg()[0]
+    physics = human_physics_ms(16 if quick else 64)
+    start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp, LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
         dashboard_address="127.0.0.1:0", silence_logs=40,
     ) as cluster:
+        cluster_start_s = time.perf_counter() - start
         root = Path(tmp)
-        human = _model_figures("human", HUMAN, n_human, max(1, n_human // 4), repeats, root, cluster)
+        human = _model_figures("human", HUMAN, n_human, max(1, n_human // 8), repeats, root, cluster)
         # Reaches batch within a shard: two shards, one per worker, keep the batches large.
         elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // 2), repeats,
                                   root, cluster)
@@ -190,7 +241,9 @@ def run(quick: bool = True) -> dict:
                         "scaling_efficiency": 0.8, "dask_vs_pool_time_ratio_max": 1.15},
         },
         "human": human,
+        "human_physics_ms": physics,
         "elephant": elephant,
+        "dask_cluster_start_s": cluster_start_s,
         "parquet_write": parquet_write(quick),
         "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
         "usable_cores": len(os.sched_getaffinity(0)),

@@ -26,6 +26,7 @@ true error by four orders of magnitude here and would reject every subject.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 from dataclasses import dataclass
 from functools import lru_cache
@@ -91,6 +92,21 @@ def _static_deflection(family, person, stiffness_scale) -> np.ndarray:
 
 @lru_cache(maxsize=2)
 def population_basis(sex: str = "male") -> PopulationBasis:
+    # One BLAS thread, whoever calls: a threaded SVD or product sums in another order, and
+    # the basis (so every subject's modes) must be the same bits in every process.
+    with _single_threaded_blas():
+        return _build(sex)
+
+
+def _single_threaded_blas():
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - a declared dependency
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _build(sex: str) -> PopulationBasis:
     family = anthropometric_family(sex)
     modal, static, importance = [], [], []
     for height, bmi, scale in itertools.product(*GRID.values()):

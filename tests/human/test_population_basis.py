@@ -73,3 +73,16 @@ def test_node_output_of_the_fast_path_contains_t8():
     response = trunk.simulate(force, keep_nodes=True)
     t8 = trunk.structure.topology.t8_node
     assert np.allclose(response.node_displacement_m[:, t8, 1], response.t8_displacement_m, atol=1e-15)
+
+
+def test_basis_bits_do_not_depend_on_the_callers_blas_threads():
+    # Pool workers inherit a basis built in the parent, Dask workers build their own inside
+    # a single-threaded shard: the data is engine-independent only if both are the same bits.
+    from threadpoolctl import threadpool_limits
+
+    from datagen.human.population_basis import population_basis
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        threaded = population_basis.__wrapped__("male")
+    assert np.array_equal(threaded.modal_terms, population_basis("male").modal_terms)
+    assert np.array_equal(threaded.static, population_basis("male").static)
