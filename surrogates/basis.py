@@ -84,3 +84,55 @@ def _principal_components(z: np.ndarray, encoded: np.ndarray, scale: np.ndarray,
 def reduced_weights(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Loss weight of each reduced column: its row of ``basis`` squared, times the weights."""
     return (basis**2) @ weights
+
+
+class Expansion:
+    """Reduced network outputs → physical output columns, under torch.
+
+    A block with fewer basis rows than columns (a series in its basis) is one float32 matmul,
+    with the normalisation folded into the matrix and, when its only transform is
+    ``per:COL``, the division undone inside the same matmul: ``y = f (c @ B + m) =
+    [f c, f] @ [B; m]``, so the 4000 samples of a series are written once. All other blocks
+    together are one small float64 matmul, then decoded as in
+    :func:`surrogates.features.decode_blocks`.
+    """
+
+    def __init__(self, basis: np.ndarray, output_norm: Normaliser, blocks, device="cpu"):
+        import torch
+
+        self.series, rest_blocks, rest_cols = [], [], []
+        for block, sl in zip(blocks, block_slices(blocks)):
+            rows = np.flatnonzero(np.any(basis[:, sl] != 0.0, axis=1))
+            steps = block.steps
+            if len(rows) < block.width and (steps == () or (len(steps) == 1 and steps[0].startswith("per:"))):
+                stacked = np.vstack([basis[rows][:, sl] * output_norm.scale[sl][None, :],
+                                     output_norm.mean[sl][None, :]])
+                self.series.append((block.column, torch.as_tensor(rows, device=device),
+                                    torch.as_tensor(stacked, dtype=torch.float32, device=device),
+                                    steps[0][4:] if steps else None))
+            else:
+                rest_blocks.append(block)
+                rest_cols.extend(range(sl.start, sl.stop))
+        self.rest_blocks = tuple(rest_blocks)
+        cols = np.asarray(rest_cols, dtype=int)
+        rows = np.flatnonzero(np.any(basis[:, cols] != 0.0, axis=1)) if len(cols) else np.zeros(0, int)
+        self.rest_rows = torch.as_tensor(rows, device=device)
+        self.rest_matrix = torch.as_tensor(basis[rows][:, cols] * output_norm.scale[cols][None, :],
+                                           dtype=torch.float64, device=device)
+        self.rest_mean = torch.as_tensor(output_norm.mean[cols], dtype=torch.float64, device=device)
+
+    def decode(self, reduced, columns) -> dict:
+        import torch
+
+        from surrogates.features import decode_blocks
+
+        out = {}
+        for column, rows, matrix, per in self.series:
+            coef = reduced[:, rows]
+            factor = (torch.as_tensor(np.asarray(columns[per], dtype=np.float32), device=coef.device)[:, None]
+                      if per else torch.ones((len(coef), 1), dtype=coef.dtype, device=coef.device))
+            out[column] = torch.mm(torch.cat([coef * factor, factor], dim=1), matrix).cpu().numpy()
+        if self.rest_blocks:
+            encoded = torch.addmm(self.rest_mean, reduced[:, self.rest_rows].double(), self.rest_matrix)
+            out.update(decode_blocks(self.rest_blocks, encoded.cpu().numpy(), columns))
+        return out

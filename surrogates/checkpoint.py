@@ -26,7 +26,7 @@ import torch
 
 from datagen.errors import InputError
 from surrogates.database import SUPPORTED_SCHEMA_VERSIONS
-from surrogates.features import Columns, Normaliser, decode_blocks, encode_blocks
+from surrogates.features import Columns, Normaliser, encode_blocks
 from surrogates.models.base import SurrogateSpec
 from surrogates.models.network import SurrogateNet
 
@@ -36,8 +36,8 @@ CHECKPOINT_FORMAT = 2  # 2: the network predicts reduced outputs through ``outpu
 @dataclass
 class Surrogate:
     """A trained network with the spec, statistics and output basis that give its numbers a
-    meaning. Prediction runs in float32 under ``torch.inference_mode``: the network, then one
-    matmul that expands the reduced outputs and undoes the normalisation together."""
+    meaning. Prediction runs under ``torch.inference_mode``: the float32 network, then the
+    expansion of its reduced outputs (:class:`surrogates.basis.Expansion`)."""
 
     spec: SurrogateSpec
     net: SurrogateNet
@@ -47,33 +47,33 @@ class Surrogate:
     output_basis: np.ndarray  # (n_reduced, n_outputs), orthonormal rows
 
     def __post_init__(self):
-        self._expand = None
+        self._expansion = None
 
-    def _expansion(self, device):
-        if self._expand is None or self._expand[0].device != device:
-            # encoded = (r @ W) * scale + mean = r @ (W * scale) + mean
-            matrix = self.output_basis * self.output_norm.scale[None, :]
-            self._expand = (torch.as_tensor(matrix, dtype=torch.float32, device=device),
-                            torch.as_tensor(self.output_norm.mean, dtype=torch.float32, device=device))
-        return self._expand
+    def _reduced(self, x: np.ndarray):
+        device = next(self.net.parameters()).device
+        z = torch.as_tensor(self.input_norm.apply(x), dtype=torch.float32, device=device)
+        return self.net(z)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
-        """Encoded inputs → encoded outputs (both un-normalised), float32."""
-        device = next(self.net.parameters()).device
-        matrix, shift = self._expansion(device)
-        z = torch.as_tensor(self.input_norm.apply(x), dtype=torch.float32, device=device)
+        """Encoded inputs → encoded outputs (both un-normalised), float64."""
         with torch.inference_mode():
-            out = torch.addmm(shift, self.net(z), matrix)
-        return out.cpu().numpy()
+            reduced = self._reduced(x).double().cpu().numpy()
+        return self.output_norm.undo(reduced @ self.output_basis)
 
     def predict(self, columns: Columns) -> Columns:
         """Physical input columns → physical output columns (SI, the database's units).
 
-        Time series come back as float32 (as the databases store them), other outputs as
-        float64."""
+        A series in a basis comes back as float32 (as the databases store series), made by
+        one matmul (:class:`surrogates.basis.Expansion`); other outputs as float64."""
+        from surrogates.basis import Expansion
+
         x = encode_blocks(self.spec.inputs, columns)
-        # The feature matrix is this call's own: series are decoded in it, not copied.
-        return decode_blocks(self.spec.outputs, self.predict_features(x), columns, in_place=True)
+        device = next(self.net.parameters()).device
+        if self._expansion is None or self._expansion[0] != device:
+            self._expansion = (device, Expansion(self.output_basis, self.output_norm,
+                                                 self.spec.outputs, device))
+        with torch.inference_mode():
+            return self._expansion[1].decode(self._reduced(x), columns)
 
 
 def save_checkpoint(out_dir: Path, surrogate: Surrogate, metrics: dict) -> None:

@@ -50,18 +50,11 @@ class Block:
             value = _forward(step, value, columns)
         return value
 
-    def decode(self, features: np.ndarray, columns: Columns, in_place: bool = False) -> np.ndarray:
-        """Physical values: (n,) for a scalar column, (n, width) for a list column.
-
-        A time series keeps the features' precision (float32 from the network, as databases
-        store series): thousands of samples per row, where a float64 copy costs more than
-        the network. Everything else is decoded in float64. ``in_place``: a series may be
-        decoded in the caller's ``features`` array (it is overwritten), saving a copy."""
-        dtype = np.result_type(features) if self.shared_scale else np.float64
-        value = np.asarray(features, dtype=dtype).reshape(-1, self.width)
-        out = value if in_place and self.shared_scale else None
+    def decode(self, features: np.ndarray, columns: Columns) -> np.ndarray:
+        """Physical values: (n,) for a scalar column, (n, width) for a list column."""
+        value = np.asarray(features, dtype=np.float64).reshape(-1, self.width)
         for step in reversed(self.steps):
-            value = _inverse(step, value, columns, out)
+            value = _inverse(step, value, columns)
         return value[:, 0] if self.width == 1 else value
 
 
@@ -77,11 +70,11 @@ def _forward(step: str, value: np.ndarray, columns: Columns) -> np.ndarray:
     raise ValueError(f"unknown transform step {step!r}")
 
 
-def _inverse(step: str, value: np.ndarray, columns: Columns, out=None) -> np.ndarray:
+def _inverse(step: str, value: np.ndarray, columns: Columns) -> np.ndarray:
     if step == "log":
-        return np.exp(value, out=out)
+        return np.exp(value)
     if step.startswith("per:"):
-        return np.multiply(value, _as_2d(columns[step[4:]], 1).astype(value.dtype, copy=False), out=out)
+        return value * _as_2d(columns[step[4:]], 1)
     raise ValueError(f"unknown transform step {step!r}")
 
 
@@ -90,13 +83,11 @@ def encode_blocks(blocks: tuple[Block, ...], columns: Columns) -> np.ndarray:
     return np.concatenate([b.encode(columns) for b in blocks], axis=1)
 
 
-def decode_blocks(blocks: tuple[Block, ...], features: np.ndarray, columns: Columns,
-                  in_place: bool = False) -> Columns:
-    """Split a feature matrix back into physical columns (series in ``features`` itself when
-    ``in_place``)."""
+def decode_blocks(blocks: tuple[Block, ...], features: np.ndarray, columns: Columns) -> Columns:
+    """Split a feature matrix back into physical columns."""
     out, start = {}, 0
     for block in blocks:
-        out[block.column] = block.decode(features[:, start : start + block.width], columns, in_place)
+        out[block.column] = block.decode(features[:, start : start + block.width], columns)
         start += block.width
     return out
 

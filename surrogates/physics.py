@@ -76,8 +76,9 @@ class SweepPhysics:
         """Rerun the given rows as the sweep ran them.
 
         Rows of one sample that share its inputs run together under their conditions, and
-        samples that run under the same conditions go to the adapter in one call: exactly the
-        batching of the sweep, so the physics is timed as it is really run. A sample whose
+        samples that run under the same conditions go to the adapter in one call, with BLAS on
+        one thread: exactly the batching and threading of a sweep worker, so the physics is
+        timed as it is really run. A sample whose
         rows differ (forces predicted per row) runs each row under its own condition.
         ``rows_computed`` says how many (sample, condition) pairs the adapter computed.
         """
@@ -95,9 +96,12 @@ class SweepPhysics:
                     calls.setdefault((int(condition_ids[r]),), []).append((samples[r], [r]))
         results: list[dict | None] = [None] * len(samples)
         self.rows_computed = 0
+        from sweeps.execution import single_threaded_blas
+
         for cids, members in calls.items():
             conditions = [dict(self.conditions[c]) for c in cids]
-            out = self.adapter.run_shard(self.definition, [m for m, _ in members], conditions)
+            with single_threaded_blas():
+                out = self.adapter.run_shard(self.definition, [m for m, _ in members], conditions)
             self.rows_computed += len(out)
             by_key = {(int(row["sample_id"]), int(row["condition_id"])): row for row in out}
             for sample, rows in members:
