@@ -11,10 +11,11 @@ independent of the force level and leaves the network only the nonlinear effects
 The positive parameters are learned as logarithms so their loss is a relative error.
 
 The series goes through a low-rank basis (:mod:`surrogates.basis`): the responses of a
-population are a smooth family (a few modes, damped), so a few tens of principal components
-of the training responses span them to 0.1 %, the network predicts those coefficients, and
-one matmul makes the 4000 samples. With a compact network this keeps the surrogate's cost per
-row at a few microseconds, most of it writing the series out.
+population are a smooth family (a few modes, damped), so about ten principal components of
+the training responses span them to 0.3 % (a sixth of the 2 % target), the network predicts
+those coefficients, and one matmul makes the 4000 samples. With a compact network (three
+64-wide layers) the surrogate costs a few microseconds per row, about half of it writing
+the series out.
 """
 
 from __future__ import annotations
@@ -68,9 +69,9 @@ def build(db: Database) -> SurrogateSpec:
         model="human",
         inputs=inputs,
         outputs=tuple(outputs),
-        hidden=(128, 128, 128),
+        hidden=(64, 64, 64),
         series_rank=64,
-        series_tolerance=1e-3,
+        series_tolerance=3e-3,
         # The series is the headline signal; its block gets the weight of all scalars.
         output_weights={SERIES: float(len(outputs) - 1)},
     )
