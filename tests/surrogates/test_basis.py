@@ -46,8 +46,9 @@ def test_reduced_loss_is_the_full_loss_less_a_constant():
 def test_human_forward_checkpoint_predicts_series_through_its_basis(human_forward_ckpt):
     metrics = json.loads((human_forward_ckpt / "metrics.json").read_text())
     report = metrics["output_basis"]["t8_displacement_mm"]
-    assert 1 <= report["rank"] <= 64 and report["train_projection_rel_l2"] <= 1e-3
     surrogate = load_surrogate(human_forward_ckpt)
+    assert 1 <= report["rank"] <= surrogate.spec.series_rank
+    assert report["train_projection_rel_l2"] <= surrogate.spec.series_tolerance
     w = surrogate.output_basis
     np.testing.assert_allclose(w @ w.T, np.eye(len(w)), atol=1e-10)
     assert len(w) == report["rank"] + surrogate.spec.n_outputs - report["width"]
