@@ -3,8 +3,8 @@
 
 ``run(quick) -> dict``. Each figure is the median wall time over repeats of a whole
 ``run_sweep`` (sampling, simulation, atomic shard writes, dataset card) into a fresh
-directory; engines run the same definition one after the other in this process, and their
-content hashes must agree. Human samples are subjects with 3 force levels each, T8 series
+directory; the engines take turns, round after round, in this process, and their content
+hashes on one shared definition must agree. Human samples are subjects with 3 force levels each, T8 series
 kept (2 s at 2 kHz, the model's calibration not called, the sweep's default
 ``modal_solver = "population_basis"``); elephant samples are one 2 s reach each on the
 uniform 1e6 Pa trunk. Scaling efficiency is (t_1 / t_2) / 2. The 1-minute load average is
@@ -90,23 +90,30 @@ def _cpu_seconds() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-def _timed_runs(text: str, n: int, shard: int, seeds: list[int], root: Path, **engine):
-    """Median wall and CPU seconds of whole sweeps, after one untimed warm-up run (imports,
-    first-call caches, Dask workers loading the model code). Every run draws its own samples
-    (its own seed): the human model caches modes per subject, and the pool's forked workers
-    inherit that cache, so repeated subjects would time cache hits."""
+def _interleaved_runs(text: str, n: int, shard: int, repeats: int, root: Path, engines: dict) -> dict:
+    """Per engine, the median wall and CPU seconds of whole sweeps.
+
+    Engines take turns within every round (1 worker, pool, Dask, then again), so a change in
+    the machine's other load during the bench hits each of them alike instead of whichever
+    happened to run last; round 0 is an untimed warm-up (imports, first-call caches, Dask
+    workers loading the model code and building the population basis). Every run draws its
+    own samples (its own seed): the human model caches modes per subject, and the pool's
+    forked workers inherit that cache, so repeated subjects would time cache hits.
+    """
     from sweeps.runner import run_sweep
 
-    walls, cpus = [], []
-    for k, seed in enumerate(seeds):
-        definition = root / f"def-{seed}.toml"
-        definition.write_text(textwrap.dedent(text.format(n=n, shard=shard, seed=seed)))
-        start, cpu = time.perf_counter(), _cpu_seconds()
-        run_sweep(definition, root / f"db-{seed}", progress=False, **engine)
-        if k:  # the first run is the warm-up
-            walls.append(time.perf_counter() - start)
-            cpus.append(_cpu_seconds() - cpu)
-    return statistics.median(walls), statistics.median(cpus)
+    timings = {name: ([], []) for name in engines}
+    for round_ in range(repeats + 1):
+        for e, (name, engine) in enumerate(engines.items()):
+            seed = 1000 * (e + 1) + round_
+            definition = root / f"def-{seed}.toml"
+            definition.write_text(textwrap.dedent(text.format(n=n, shard=shard, seed=seed)))
+            start, cpu = time.perf_counter(), _cpu_seconds()
+            run_sweep(definition, root / f"db-{seed}", progress=False, **engine)
+            if round_:
+                timings[name][0].append(time.perf_counter() - start)
+                timings[name][1].append(_cpu_seconds() - cpu)
+    return {name: (statistics.median(w), statistics.median(c)) for name, (w, c) in timings.items()}
 
 
 def _same_data_on_every_engine(text: str, root: Path, cluster) -> bool:
@@ -162,10 +169,9 @@ def human_physics_ms(n: int = 32) -> dict:
 def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
     root = root / name
     root.mkdir()
-    seeds = [[1000 * e + k for k in range(repeats + 1)] for e in (1, 2, 3)]
-    t1, cpu1 = _timed_runs(text, n, shard, seeds[0], root, workers=1)
-    t2, cpu2 = _timed_runs(text, n, shard, seeds[1], root, workers=2)
-    td, _ = _timed_runs(text, n, shard, seeds[2], root, scheduler=cluster.scheduler_address)
+    timed = _interleaved_runs(text, n, shard, repeats, root, {
+        "serial": {"workers": 1}, "pool": {"workers": 2}, "dask": {"scheduler": cluster.scheduler_address}})
+    (t1, cpu1), (t2, cpu2), (td, _) = timed["serial"], timed["pool"], timed["dask"]
     return {
         # CPU seconds per sample do not depend on other load; 2 / cpu is what two idle
         # cores would give at perfect scaling.
@@ -176,6 +182,9 @@ def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
         "samples_per_s_1_worker": n / t1, "samples_per_s_pool_2_workers": n / t2,
         "samples_per_s_dask_2_workers": n / td,
         "scaling_efficiency_1_to_2": (t1 / t2) / 2.0,
+        # What the pool costs in CPU on top of the work: the efficiency two otherwise idle
+        # cores would allow (before any tail imbalance), whatever else loads this machine.
+        "scaling_efficiency_from_cpu_time": cpu1 / cpu2,
         "dask_vs_pool_time_ratio": td / t2,
         "same_content_sha256_all_engines": _same_data_on_every_engine(text, root, cluster),
     }
