@@ -117,8 +117,11 @@ class Expansion:
         cols = np.asarray(rest_cols, dtype=int)
         rows = np.flatnonzero(np.any(basis[:, cols] != 0.0, axis=1)) if len(cols) else np.zeros(0, int)
         self.rest_rows = torch.as_tensor(rows, device=device)
-        self.rest_matrix = torch.as_tensor(basis[rows][:, cols] * output_norm.scale[cols][None, :],
-                                           dtype=torch.float64, device=device)
+        sub = basis[rows][:, cols]
+        # Outputs outside any basis have identity rows: a scale, not a (dense) matmul.
+        self.rest_identity = sub.shape[0] == sub.shape[1] and np.array_equal(sub, np.eye(len(sub)))
+        matrix = output_norm.scale[cols] if self.rest_identity else sub * output_norm.scale[cols][None, :]
+        self.rest_matrix = torch.as_tensor(matrix, dtype=torch.float64, device=device)
         self.rest_mean = torch.as_tensor(output_norm.mean[cols], dtype=torch.float64, device=device)
 
     def decode(self, reduced, columns) -> dict:
@@ -133,6 +136,8 @@ class Expansion:
                       if per else torch.ones((len(coef), 1), dtype=coef.dtype, device=coef.device))
             out[column] = torch.mm(torch.cat([coef * factor, factor], dim=1), matrix).cpu().numpy()
         if self.rest_blocks:
-            encoded = torch.addmm(self.rest_mean, reduced[:, self.rest_rows].double(), self.rest_matrix)
+            rest = reduced[:, self.rest_rows].double()
+            encoded = (torch.addcmul(self.rest_mean, rest, self.rest_matrix) if self.rest_identity
+                       else torch.addmm(self.rest_mean, rest, self.rest_matrix))
             out.update(decode_blocks(self.rest_blocks, encoded.cpu().numpy(), columns))
         return out

@@ -108,7 +108,7 @@ def _one_direction(columns: Columns) -> np.ndarray:
 
 
 def compare_with_linear_laws(db, surrogate, fractions, truth: Columns, physics,
-                             linear_laws=None, max_trials: int = 96) -> dict:
+                             linear_laws=None, max_trials: int = 256) -> dict:
     """Per-segment curvature (and length) MAE reached by each force set on held-out trials.
 
     The curvature is the signed in-plane one, so Eq. 12 is linear through zero whichever way
