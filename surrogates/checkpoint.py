@@ -55,7 +55,9 @@ class Surrogate:
         return self.net(z)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
-        """Encoded inputs → encoded outputs (both un-normalised), float64."""
+        """Encoded inputs → encoded outputs (both un-normalised), float64: the plain path
+        (expand, un-normalise, then :func:`~surrogates.features.decode_blocks`) that
+        :meth:`predict` folds into fewer, faster steps."""
         with torch.inference_mode():
             reduced = self._reduced(x).double().cpu().numpy()
         return self.output_norm.undo(reduced @ self.output_basis)

@@ -54,3 +54,19 @@ def test_human_forward_checkpoint_predicts_series_through_its_basis(human_forwar
     assert len(w) == report["rank"] + surrogate.spec.n_outputs - report["width"]
     tensors = torch.load(human_forward_ckpt / "weights.pt", weights_only=True)
     assert tensors["state_dict"]["head.weight"].shape[0] == len(w)
+
+
+def test_folded_prediction_matches_the_plain_decoding(human_forward_ckpt, human_db):
+    from surrogates.data import SampleSplit, load_split
+    from surrogates.database import open_database
+    from surrogates.features import decode_blocks, encode_blocks
+
+    surrogate = load_surrogate(human_forward_ckpt)
+    split = SampleSplit(**surrogate.config["split"])
+    _, _, rows = load_split(open_database(human_db), surrogate.spec, "test", split)
+    fast = surrogate.predict(rows)
+    plain = decode_blocks(surrogate.spec.outputs,
+                          surrogate.predict_features(encode_blocks(surrogate.spec.inputs, rows)), rows)
+    for name, value in plain.items():
+        scale = np.abs(value).max()
+        np.testing.assert_allclose(fast[name], value, atol=1e-5 * scale, err_msg=name)
