@@ -219,6 +219,13 @@ def parquet_write(quick: bool) -> dict:
             "seconds": seconds, "MB_per_s": raw_mb / seconds}
 
 
+def _autogroup() -> bool | None:
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1"
+    except OSError:
+        return None
+
+
 def run(quick: bool = True) -> dict:
     from distributed import LocalCluster
 
@@ -256,6 +263,9 @@ def run(quick: bool = True) -> dict:
         "parquet_write": parquet_write(quick),
         "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
         "usable_cores": len(os.sched_getaffinity(0)),
+        # With autogroup scheduling the kernel shares the cores between sessions, not
+        # processes: while other sessions are busy, a pool of 2 gets no more CPU than 1.
+        "kernel_sched_autogroup": _autogroup(),
     }
 
 

@@ -1,6 +1,7 @@
 """A reduced basis for the modes of a whole population: any height, mass and stiffness scale.
 
-Contract: :func:`population_basis` (cached per sex; about 3 CPU-s once per process) builds
+Contract: :func:`population_basis` (cached per sex in memory and on disk,
+``datagen.human.basis_cache``; about 4 CPU-s to build) builds
 two mass-orthonormal bases in the homothetic coordinates of
 ``datagen.human.family`` and projects every term of the family on them once:
 
@@ -35,6 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
+from datagen.human import basis_cache
 from datagen.human.anthropometry import REFERENCE_HEIGHT_M, Anthropometry
 from datagen.human.family import AnthropometricFamily, anthropometric_family
 from datagen.human.structure import Modes, trunk_modes
@@ -49,6 +51,9 @@ MAX_MODES = 20
 MODAL_BASIS_SIZE = 160
 POD_WEIGHT_POWER = 1.0
 STATIC_BASIS_SIZE = 20
+
+
+_ARRAYS = ("modal", "modal_terms", "static", "static_terms")
 
 
 @dataclass(frozen=True)
@@ -92,10 +97,15 @@ def _static_deflection(family, person, stiffness_scale) -> np.ndarray:
 
 @lru_cache(maxsize=2)
 def population_basis(sex: str = "male") -> PopulationBasis:
-    # One BLAS thread, whoever calls: a threaded SVD or product sums in another order, and
-    # the basis (so every subject's modes) must be the same bits in every process.
-    with _single_threaded_blas():
-        return _build(sex)
+    family = anthropometric_family(sex)
+    arrays = basis_cache.load(sex)
+    if arrays is None or set(arrays) != set(_ARRAYS):
+        # One BLAS thread, whoever calls: a threaded SVD or product sums in another order,
+        # and the basis (so every subject's modes) must be the same bits in every process.
+        with _single_threaded_blas():
+            arrays = _build(family, sex)
+        basis_cache.store(sex, arrays)
+    return PopulationBasis(family, **{name: arrays[name] for name in _ARRAYS})
 
 
 def _single_threaded_blas():
@@ -106,8 +116,7 @@ def _single_threaded_blas():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _build(sex: str) -> PopulationBasis:
-    family = anthropometric_family(sex)
+def _build(family: AnthropometricFamily, sex: str) -> dict[str, np.ndarray]:
     modal, static, importance = [], [], []
     for height, bmi, scale in itertools.product(*GRID.values()):
         person = _person(height, bmi, sex)
@@ -125,8 +134,8 @@ def _build(sex: str) -> PopulationBasis:
     modal_basis = _pod(modal + static, root_mass, MODAL_BASIS_SIZE,
                        importance + [np.ones(1)] * len(static))
     static_basis = _pod(static + static_fine, root_mass, STATIC_BASIS_SIZE)
-    return PopulationBasis(family, modal_basis, _project(family, modal_basis),
-                           static_basis, _project(family, static_basis))
+    return {"modal": modal_basis, "modal_terms": _project(family, modal_basis),
+            "static": static_basis, "static_terms": _project(family, static_basis)}
 
 
 def in_box(anthropometry: Anthropometry, stiffness_scale: float) -> bool:

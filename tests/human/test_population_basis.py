@@ -75,14 +75,21 @@ def test_node_output_of_the_fast_path_contains_t8():
     assert np.allclose(response.node_displacement_m[:, t8, 1], response.t8_displacement_m, atol=1e-15)
 
 
-def test_basis_bits_do_not_depend_on_the_callers_blas_threads():
+def test_basis_bits_do_not_depend_on_the_callers_blas_threads_or_the_disk_cache(tmp_path, monkeypatch):
     # Pool workers inherit a basis built in the parent, Dask workers build their own inside
-    # a single-threaded shard: the data is engine-independent only if both are the same bits.
+    # a single-threaded shard or load it from disk: the data is engine-independent only if
+    # all of these are the same bits.
     from threadpoolctl import threadpool_limits
 
+    from datagen.human import basis_cache
     from datagen.human.population_basis import population_basis
 
+    monkeypatch.setenv("TRUNKLAB_CACHE_DIR", str(tmp_path))
+    assert basis_cache.load("male") is None
     with threadpool_limits(limits=2, user_api="blas"):
-        threaded = population_basis.__wrapped__("male")
-    assert np.array_equal(threaded.modal_terms, population_basis("male").modal_terms)
-    assert np.array_equal(threaded.static, population_basis("male").static)
+        built = population_basis.__wrapped__("male")  # builds, then stores
+    loaded = population_basis.__wrapped__("male")
+    assert basis_cache.load("male") is not None
+    for name in ("modal", "modal_terms", "static", "static_terms"):
+        assert np.array_equal(getattr(built, name), getattr(loaded, name)), name
+        assert np.array_equal(getattr(built, name), getattr(population_basis("male"), name)), name
