@@ -2,9 +2,9 @@
 
 Building the basis costs about 4 CPU-s (45 exact eigen-solves and an SVD); every sweep
 process, local pool parent and Dask worker would otherwise pay it once. The basis is a pure
-function of the human model's source code and the sex, so it is stored under a key hashing
-both (the same fingerprint as the calibration cache): any change to the model makes a new
-key. Arrays are stored as float64 ``.npz`` and load bit-for-bit, so a loaded basis gives the
+function of the human model's source code, the sex and the numerical libraries, so it is
+stored under a key hashing all three (the model fingerprint is the calibration cache's): any
+change to the model makes a new key. Arrays are stored as float64 ``.npz`` and load bit-for-bit, so a loaded basis gives the
 same data as a built one.
 
 Contract: :func:`load` returns the dict of arrays or ``None``; :func:`store` writes one
@@ -26,7 +26,12 @@ from datagen.human.calibration_cache import _model_fingerprint
 
 def _path(sex: str) -> Path:
     root = os.environ.get("TRUNKLAB_CACHE_DIR") or Path.home() / ".cache" / "trunklab"
-    key = hashlib.sha256(f"{_model_fingerprint()}:{sex}".encode()).hexdigest()[:32]
+    import scipy
+
+    # The library versions too: another LAPACK may round differently, and a basis loaded
+    # from disk must be the bits this process would build.
+    text = f"{_model_fingerprint()}:{sex}:{np.__version__}:{scipy.__version__}"
+    key = hashlib.sha256(text.encode()).hexdigest()[:32]
     return Path(root) / "population_basis" / f"{key}.npz"
 
 
