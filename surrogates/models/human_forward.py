@@ -28,7 +28,9 @@ FORCE = "force_max_N"
 SERIES = "t8_displacement_mm"
 # Identified parameters, in Table 2's order; d0 and ωn are required by the eval contract.
 REQUIRED_SCALARS = ("d0_mm", "wn_Hz")
-OPTIONAL_SCALARS = ("K_N_per_m", "M_kg", "wd_Hz", "damping_ratio_identified")
+# Then the structure's own static T8 stiffness, when the sweep records it: the physics
+# returns it beside the identified ones, so the surrogate does too.
+OPTIONAL_SCALARS = ("K_N_per_m", "M_kg", "wd_Hz", "damping_ratio_identified", "static_stiffness_N_per_m")
 # Multiplicative inputs whose natural scale is logarithmic.
 LOG_INPUTS = ("stiffness_scale", "mass_scale", "stiffness_factor", "mass_factor")
 
