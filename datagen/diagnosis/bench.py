@@ -55,20 +55,17 @@ def run(quick: bool = False) -> dict:
             "human_heldout_after": (report["with_effect"] or {}).get("heldout_error"),
             "human_samples": 5 * 4001,
         })
-        try:
-            from datagen.diagnosis import elephant_model  # noqa: F401
-        except ImportError:
-            figures["elephant_diagnosis_s"] = None
-            figures["elephant_note"] = "elephant diagnosis adapter not available"
-            return figures
         epath = Path(tmp) / "elephant.parquet"
         synthesize("elephant", "stiffness_gradient=0.5", "1", 0, epath, n_trials=8)
+        # One run: a whole elephant diagnosis is itself minutes of rod-model runs.
         seconds, report = _median_time(
-            lambda: diagnose("elephant", epath, Path(tmp) / "eout", progress=False), repeats)
+            lambda: diagnose("elephant", epath, Path(tmp) / "eout", progress=False), 1)
         figures.update({
             "elephant_diagnosis_s": seconds, "elephant_target_s": ELEPHANT_TARGET_S,
             "elephant_within_target": seconds <= ELEPHANT_TARGET_S,
             "elephant_found": report["missing_effect"],
+            "elephant_strength": (report["with_effect"] or {}).get("strength"),
+            "elephant_reaches_simulated": report.get("n_simulations"),
         })
     return figures
 

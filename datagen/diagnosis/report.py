@@ -84,7 +84,29 @@ def _fmt(x, spec=".4g"):
     return "n/a" if x is None else format(x, spec)
 
 
+def _elephant_localise_lines(fit: dict, held: dict) -> list[str]:
+    lines = ["| trial | class | relative RMS | RMS (mm) | tip RMS (mm) | chi^2 per sample |",
+             "|---|---|---|---|---|---|"]
+    for p in fit["per_trial"] + [dict(q, trial=q["trial"] + " (held out)") for q in held.get("per_trial", [])]:
+        lines.append(f"| {p['trial']} | {p['movement_class']} | {p['relative_rms']:.5f} | {p['rms_mm']:.2f} "
+                     f"| {p['tip_rms_mm']:.2f} | {p['chi2_per_sample']:.2f} |")
+    trend = fit["section_trend"]
+    lines += [
+        "",
+        "- residual RMS by section, base to tip (mm): "
+        + ", ".join(f"{v:.2f}" for v in fit["residual_rms_by_section_mm"]),
+        f"- trend along the trunk: slope {trend['slope']:.3g} mm per section, t = {trend['t']:.2f} "
+        "(|t| > 3: the misfit grows towards one end, where the model is too stiff or too soft)",
+        "- residual RMS by eighth of the record (mm): "
+        + ", ".join(f"{w:.2f}" for w in fit["residual_rms_by_time_window_mm"]),
+        f"- worst section: {fit['worst_section']}; worst trial: {fit['worst_trial']}",
+    ]
+    return lines
+
+
 def _localise_lines(fit: dict, held: dict) -> list[str]:
+    if "per_trial" in fit:
+        return _elephant_localise_lines(fit, held)
     levels = fit.get("per_force_level", []) + held.get("per_force_level", [])
     if not levels:
         return ["```", json.dumps(fit, indent=1)[:3000], "```"]
@@ -116,6 +138,7 @@ def render_markdown(report: dict) -> str:
         f"# Diagnosis of the {report['model']} model", "",
         f"Fitting units: {', '.join(b['fit_units'])}; held out: {', '.join(b['heldout_units'])}.",
         f"Noise estimated from the data: {_fmt(b['noise_sd'], '.3g')} (SI).", "",
+        *([f"Force model: {report['force_model']}.", ""] if report.get("force_model") else []),
         "## Baseline", "",
         f"- error (relative RMS, fitting units): {_fmt(b['error'])}",
         f"- held-out error: {_fmt(b['heldout_error'])}",

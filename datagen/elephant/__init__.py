@@ -12,6 +12,7 @@ Public API (documented in docs/elephant.md)::
     interpolate_shapes                               Eqs. 15-16
     generate_reaching_trials, trials_from_frame      synthetic data in the DESIGN.md schema
     reaching_programme                               one trial's smooth force programme
+    Synergy, synergy_programme                       the nine-number reach force model
     synthesise_dorsal_markers, reconstruct_centres   dorsal markers and ellipse-fit centres
     estimate_forces, choose_smoothness_weight        cvxpy force estimation (imports cvxpy lazily)
     fit_stereotypical_laws, invert_laws              Eqs. 12-14
@@ -30,6 +31,7 @@ from datagen.elephant.kinematics import (
 from datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
 from datagen.elephant.reaching import interpolate_shapes
 from datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
+from datagen.elephant.synergy import Synergy, synergy_programme
 from datagen.elephant.synthetic import generate_reaching_trials, reaching_programme, trials_from_frame
 from datagen.elephant.trunk import ElephantTrunk
 
@@ -54,6 +56,7 @@ def __getattr__(name):
 
 __all__ = [
     "BatchTrajectory", "ElephantTrunk", "TrunkGeometry", "generate_reaching_trials", "reaching_programme",
+    "Synergy", "synergy_programme",
     "interpolate_shapes", "movement_class", "reconstruct_centres", "synthesise_dorsal_markers", "natural_frequencies_hz", "segment_curvature",
     "segment_curvature_components", "segment_lengths", "simulate_batch", "static_equilibrium",
     "tip_position", "trials_from_frame", "trunk_volume", *_LAZY,

@@ -8,7 +8,8 @@ backbone with the paper's thresholds (:func:`datagen.elephant.kinematics.movemen
 not copied from the intended class, so a trial meant as BE that elongates less than
 0.02 m is labelled what it is.
 
-Force programmes. Forces are set as stresses times the rest area of the rods that carry
+Force programmes (the nine-number reaching synergy of :mod:`datagen.elephant.synergy`,
+drawn at random here by :func:`draw_synergy`). Forces are set as stresses times the rest area of the rods that carry
 them (longitudinal rod area for dF_L and F_mL, radial rod area for F_R), so distal segments
 get proportionally smaller forces. Each trial starts at rest (static equilibrium) under a
 resting tone and moves, by a minimum-jerk blend over the first 80 % of its duration
@@ -41,7 +42,8 @@ import pandas as pd
 
 from datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
 from datagen.elephant.kinematics import movement_class
-from datagen.elephant.reaching import minimum_jerk
+from datagen.elephant.synergy import Synergy, synergy_programme
+from datagen.elephant.synergy import muscle_areas_m2  # noqa: F401  (kept importable from here)
 from datagen.elephant.trunk import ElephantTrunk
 from datagen.errors import InputError
 
@@ -52,6 +54,7 @@ TONE_RADIAL_KPA = (10.0, 30.0)
 BEND_KPA = {"B": (100.0, 300.0), "BE": (130.0, 200.0)}
 RADIAL_KPA = (200.0, 300.0)
 RELAXED_LONGITUDINAL_KPA = (2.0, 10.0)
+RISE_FRACTION = 0.8
 
 
 @dataclass(frozen=True)
@@ -65,13 +68,20 @@ class TrialTruth:
     duration_s: list
 
 
-def muscle_areas_m2(trunk: ElephantTrunk) -> tuple[np.ndarray, np.ndarray]:
-    """Rest area of one longitudinal rod and of one radial rod per segment, (9,) each."""
-    t = trunk.topology
-    longitudinal = t.rod_area_m2[t.rod_kind == "dorsal"]
-    radial = np.array([t.rod_area_m2[(t.rod_kind == "radial") & (t.rod_segment == s)][0]
-                       for s in range(trunk.n_segments)])
-    return longitudinal, radial
+def draw_synergy(rng: np.random.Generator, intended: str) -> Synergy:
+    """Random reach numbers of class ``intended`` ("B" or "BE"), drawn from ``rng`` in a
+    fixed order (tone, bump, then the elongation numbers) as the module docstring says."""
+    if intended not in BEND_KPA:
+        raise InputError(f"movement class must be 'B' or 'BE', got {intended!r}")
+    tone_ml = rng.uniform(*TONE_LONGITUDINAL_KPA)
+    tone_r = rng.uniform(*TONE_RADIAL_KPA)
+    centre, width = rng.uniform(0.3, 0.9), rng.uniform(0.15, 0.4)
+    bend = rng.uniform(*BEND_KPA[intended])
+    if intended == "BE":
+        radial, relaxed, floor = rng.uniform(*RADIAL_KPA), rng.uniform(*RELAXED_LONGITUDINAL_KPA), 0.0
+    else:
+        radial, relaxed, floor = tone_r, RELAXED_LONGITUDINAL_KPA[0], tone_ml
+    return Synergy(tone_ml, tone_r, bend, centre, width, radial, relaxed, floor, RISE_FRACTION)
 
 
 def reaching_programme(rng: np.random.Generator, trunk: ElephantTrunk, intended: str,
@@ -79,27 +89,7 @@ def reaching_programme(rng: np.random.Generator, trunk: ElephantTrunk, intended:
     """One trial's force programme: control samples (n_ctrl, 9, 3) = (dF_L, F_mL, F_R) at
     CONTROL_HZ, drawn from ``rng`` as described in the module docstring; ``intended`` is
     "B" or "BE"."""
-    if intended not in BEND_KPA:
-        raise InputError(f"movement class must be 'B' or 'BE', got {intended!r}")
-    a_long, a_rad = muscle_areas_m2(trunk)
-    nseg = a_long.size
-    tone_ml = rng.uniform(*TONE_LONGITUDINAL_KPA) * KPA * a_long
-    tone_r = rng.uniform(*TONE_RADIAL_KPA) * KPA * a_rad
-    arc = (np.arange(nseg) + 0.5) / nseg
-    centre, width = rng.uniform(0.3, 0.9), rng.uniform(0.15, 0.4)
-    bend = rng.uniform(*BEND_KPA[intended]) * KPA * a_long * np.exp(-0.5 * ((arc - centre) / width) ** 2)
-    if intended == "BE":
-        radial = rng.uniform(*RADIAL_KPA) * KPA * a_rad
-        longitudinal = 0.5 * bend + rng.uniform(*RELAXED_LONGITUDINAL_KPA) * KPA * a_long
-    else:
-        radial = tone_r
-        longitudinal = np.maximum(tone_ml, 0.5 * bend + RELAXED_LONGITUDINAL_KPA[0] * KPA * a_long)
-    n_ctrl = int(round(duration_s * CONTROL_HZ))
-    blend = minimum_jerk(np.arange(n_ctrl) / (0.8 * duration_s * CONTROL_HZ))[:, None]
-    d_fl = blend * bend
-    f_r = tone_r + blend * (radial - tone_r)
-    f_ml = np.maximum(tone_ml + blend * (longitudinal - tone_ml), 0.5 * d_fl)
-    return np.stack([d_fl, f_ml, f_r], axis=-1)
+    return synergy_programme(draw_synergy(rng, intended), trunk, duration_s)
 
 
 def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, effects=(),

@@ -18,12 +18,13 @@ from datagen.measurements.schemas import ELEPHANT_BACKBONE
 
 
 def synthesize_elephant(hidden: Effect | None, noise: NoiseModel, seed: int, n_trials: int = 8,
-                        progress: bool = False) -> tuple[pd.DataFrame, dict]:
+                        progress: bool = False, duration_range_s=(1.0, 3.0)) -> tuple[pd.DataFrame, dict]:
+    """(backbone frame, truth); reach durations are drawn uniformly in ``duration_range_s``."""
     from datagen.elephant.synthetic import generate_reaching_trials
 
     frame, truth = generate_reaching_trials(
         n_trials, seed, noise_m=noise.marker_sd_m, effects=() if hidden is None else (hidden,),
-        progress=progress)
+        progress=progress, duration_range_s=duration_range_s)
     frame = frame[list(ELEPHANT_BACKBONE.columns)].copy()
     frame["trial"] = frame["trial"].map(lambda k: f"T{int(k) + 1:02d}")
     return frame, {

@@ -1,0 +1,273 @@
+"""Force programmes, and one effect strength, fitted to backbones by forward simulation.
+
+Contract:
+
+* :func:`fit_programmes` fits the nine synergy numbers (:mod:`datagen.elephant.synergy`)
+  of each trial under a given trunk per trial (Levenberg-Marquardt, bounded), and returns a
+  :class:`ProgrammeFit` with residuals and Jacobians *at the returned numbers*.
+* :func:`fit_strengths` fits, for each candidate effect, one strength shared by all trials
+  jointly with every trial's numbers, candidates side by side, and returns a
+  :class:`StrengthFit` per candidate with the Gauss-Newton standard deviation of the
+  strength, the trials' numbers profiled out.
+
+Every iteration is one batch of rod-model runs: each trial's current point, one
+finite-difference run per number and (for the joint fit) one with the strength moved; both
+sides of every difference run in the same batch with the same time step, so differences
+see the physics and not the integrator. Jacobians are fresh finite differences at every
+accepted point (quasi-Newton updates were tried and stalled short of the optimum, which
+biased the strengths).
+
+Why forward simulation: only the 10 centres are measured, not the 50 nodes, so forces
+cannot be estimated frame by frame without rebuilding the cross-sections (biased by the
+radial contraction of elongating reaches); simulating the whole reach from nine numbers
+compares the model with exactly what was measured.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres, time_step
+from datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER
+
+# Finite-difference step of each number, in its own units (kPa or arc fraction).
+FD_STEP = np.array([1.0, 0.5, 1.0, 0.004, 0.004, 1.0, 0.5, 1.0, 0.004])
+
+
+@dataclass
+class ProgrammeFit:
+    numbers: np.ndarray  # (n_trials, 9)
+    rss: np.ndarray  # (n_trials,) sum of squared centre residuals, m^2
+    residual: list  # per trial (n,) measured - model
+    jacobian: list  # per trial (n, 9) d model / d number, at ``numbers``
+    centres_m: list  # per trial (n_t, 10, 3) simulated
+
+    def subset(self, ks) -> "ProgrammeFit":
+        return ProgrammeFit(self.numbers[ks], self.rss[ks], [self.residual[k] for k in ks],
+                            [self.jacobian[k] for k in ks], [self.centres_m[k] for k in ks])
+
+    @property
+    def total_rss(self) -> float:
+        return float(np.sum(self.rss))
+
+
+@dataclass
+class StrengthFit:
+    strength: float
+    strength_sd: float  # Gauss-Newton, numbers profiled out; inf when not identifiable
+    programmes: ProgrammeFit
+
+
+@dataclass(frozen=True)
+class EffectProblem:
+    """One candidate: the model at any strength, its finite-difference step and range."""
+
+    trunk_at: object  # callable theta -> ElephantTrunk
+    theta_step: float
+    allowed: tuple[float, float]
+
+    def step_at(self, theta: float) -> float:
+        return self.theta_step if theta + self.theta_step <= self.allowed[1] else -self.theta_step
+
+
+def _sq(r: np.ndarray) -> float:
+    """Sum of squares; a simulation that went unstable (NaN) counts as an infinite misfit."""
+    value = float(r @ r)
+    return value if np.isfinite(value) else np.inf
+
+
+def _finite(column: np.ndarray) -> np.ndarray:
+    """An unstable perturbed run carries no slope information: its column is left out."""
+    return column if np.all(np.isfinite(column)) else np.zeros_like(column)
+
+
+def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
+    """One batch: for each row k (trial ``trials[k]`` under ``trunks[k]`` at ``numbers[k]``)
+    the centres, the residual, the 9-column Jacobian (``None`` where ``numbers_jacobian``,
+    one flag or one per row, is false) and, when ``shifted`` gives ``(trunk, step)`` per
+    row, the column d centres / d strength. Returns four lists."""
+    rows, trunk_rows, steps, owners = [], [], [], []
+    flags = np.broadcast_to(np.asarray(numbers_jacobian, dtype=bool), (len(trunks),))
+    for k, (tr, x) in enumerate(zip(trunks, numbers)):
+        dt = time_step(tr) if shifted is None else min(time_step(tr), time_step(shifted[k][0]))
+        rows.append(x)
+        trunk_rows.append(tr)
+        steps.append(dt)
+        owners.append((k, -1, 0.0))
+        for j in range(x.size if flags[k] else 0):
+            p = x.copy()
+            h = FD_STEP[j] if p[j] + FD_STEP[j] <= SYNERGY_UPPER[j] else -FD_STEP[j]
+            p[j] += h
+            rows.append(p)
+            trunk_rows.append(tr)
+            steps.append(dt)
+            owners.append((k, j, h))
+        if shifted is not None:
+            rows.append(x)
+            trunk_rows.append(shifted[k][0])
+            steps.append(dt)
+            owners.append((k, x.size, shifted[k][1]))
+    durations = np.array([trials[k].duration_s for k, _, _ in owners])
+    sim = simulate_centres(trunk_rows, np.array(rows), durations, time_steps_s=np.array(steps))
+    n = len(trunks)
+    centres, residual = [None] * n, [None] * n
+    jac = [np.zeros((trials[k].centres_m.size, numbers[k].size)) if flags[k] else None for k in range(n)]
+    theta_col = [None] * n
+    for (k, j, h), c in zip(owners, sim):
+        c = c[: trials[k].t_s.size]
+        if j < 0:
+            centres[k], residual[k] = c, (trials[k].centres_m - c).ravel()
+        elif j < numbers[k].size:
+            jac[k][:, j] = _finite((c - centres[k]).ravel() / h)
+        else:
+            theta_col[k] = _finite((c - centres[k]).ravel() / h)
+    return centres, residual, jac, theta_col
+
+
+def _lm_step(J, r, lam, extra=None):
+    A = J.T @ J
+    A = A + lam * np.diag(np.diag(A) + 1e-12)
+    # lstsq: a number the data cannot see (a zero column) must not make A singular.
+    if extra is None:
+        return np.linalg.lstsq(A, J.T @ r, rcond=1e-12)[0]
+    return [np.linalg.lstsq(A, rhs, rcond=1e-12)[0] for rhs in (J.T @ r, J.T @ extra)]
+
+
+def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
+                   max_iter: int = 12, rtol: float = 1e-4) -> ProgrammeFit:
+    """Each trial's nine numbers under its own trunk, side by side (see the module doc).
+
+    One batch per iteration, in which each trial does one of three things: after an
+    accepted step it proposes the next and linearises there at once (an accepted proposal
+    arrives with its Jacobian); after a rejected step it only probes the more damped
+    proposal (one run, not ten); after an accepted probe it linearises at its new point.
+    A relative gain below ``rtol`` (1e-4 of a misfit of n sigma^2 is a chi^2 change of
+    n / 1e4, far below any decision threshold) ends a trial's iterations.
+    """
+    n = len(trials)
+    x = np.clip(np.array(start, dtype=float), SYNERGY_LOWER, SYNERGY_UPPER)
+    centres, res, jac, _ = linearise(trials, trunks, x)
+    rss = np.array([_sq(r) for r in res])
+    lam = np.full(n, 1e-3)
+    mode = {k: "step" for k in range(n) if np.isfinite(rss[k])}  # step | probe | relinearise
+    done: set = set()
+    for _ in range(max_iter):
+        ks = [k for k in mode if k not in done or mode[k] == "relinearise"]
+        if not ks:
+            break
+        points = np.array([x[k] if mode[k] == "relinearise" else
+                           np.clip(x[k] + np.nan_to_num(_lm_step(jac[k], res[k], lam[k])),
+                                   SYNERGY_LOWER, SYNERGY_UPPER) for k in ks])
+        c, r, J, _ = linearise([trials[k] for k in ks], [trunks[k] for k in ks], points,
+                               numbers_jacobian=[mode[k] != "probe" for k in ks])
+        for i, k in enumerate(ks):
+            new = _sq(r[i])
+            if mode[k] == "relinearise":
+                centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], new
+                mode[k] = "step"
+            elif new < rss[k]:
+                gain = (rss[k] - new) / rss[k]
+                x[k], rss[k], centres[k], res[k] = points[i], new, c[i], r[i]
+                lam[k] = max(lam[k] / 3.0, 1e-7)
+                if J[i] is not None:
+                    jac[k] = J[i]
+                else:
+                    mode[k] = "relinearise"
+                if gain < rtol:
+                    done.add(k)
+            else:
+                lam[k] *= 4.0
+                mode[k] = "probe"
+                if lam[k] > 1e4:
+                    done.add(k)
+    stale = [k for k, m in mode.items() if m == "relinearise"]
+    if stale:  # accepted probes still need their Jacobians
+        c, r, J, _ = linearise([trials[k] for k in stale], [trunks[k] for k in stale], x[stale])
+        for i, k in enumerate(stale):
+            centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], _sq(r[i])
+    return ProgrammeFit(x, rss, res, jac, centres)
+
+
+def strength_information(jac, theta_col) -> tuple[list, float]:
+    """The strength's columns made orthogonal to the numbers' columns, trial by trial, and
+    the information they carry, S = sum |perp|^2 (the Schur complement of the Gauss-Newton
+    matrix; least squares on J itself, because J^T J squares the condition number and
+    would hide near-degenerate directions)."""
+    perps = [j - J @ np.linalg.lstsq(J, j, rcond=None)[0] for J, j in zip(jac, theta_col)]
+    return perps, float(sum(p @ p for p in perps))
+
+
+def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
+                  base: ProgrammeFit, sigma_m: float, max_iter: int = 6,
+                  rtol: float = 1e-4) -> list[StrengthFit]:
+    """For each candidate, the joint least squares of its strength and every trial's numbers
+    (arrowhead normal equations solved by the Schur complement on the strength, a
+    Levenberg-Marquardt damping per candidate), candidates side by side."""
+    n, m = len(trials), len(problems)
+    thetas = [float(np.clip(s, *pb.allowed)) for pb, s in zip(problems, starts)]
+    xs = [base.numbers.copy() for _ in problems]
+    lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
+    rss = [np.inf] * m
+
+    def linearise_at(qs, thetas_q, xs_q):
+        trunks = [problems[q].trunk_at(th) for q, th in zip(qs, thetas_q) for _ in range(n)]
+        shifted = [(problems[q].trunk_at(th + problems[q].step_at(th)), problems[q].step_at(th))
+                   for q, th in zip(qs, thetas_q) for _ in range(n)]
+        c, r, J, jt = linearise(trials * len(qs), trunks, np.concatenate(xs_q), shifted)
+        return [(c[i * n:(i + 1) * n], r[i * n:(i + 1) * n], J[i * n:(i + 1) * n], jt[i * n:(i + 1) * n])
+                for i in range(len(qs))]
+
+    # Start where the model runs: a start strength whose runs go unstable is halved.
+    for _ in range(6):
+        qs = [q for q in range(m) if not np.isfinite(rss[q])]
+        if not qs:
+            break
+        for q, found in zip(qs, linearise_at(qs, [thetas[q] for q in qs], [xs[q] for q in qs])):
+            lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
+            if not np.isfinite(rss[q]):
+                thetas[q] *= 0.5
+    lam = [1e-3] * m
+    todo = [q for q in range(m) if np.isfinite(rss[q])]
+    for _ in range(max_iter):
+        if not todo:
+            break
+        proposals = []
+        for q in todo:
+            _, res, jac, jt = lin[q]
+            num = den = 0.0
+            pieces = []
+            for J, j, r in zip(jac, jt, res):
+                ab, ac = _lm_step(J, r, lam[q], extra=j)
+                num += j @ r - (J.T @ j) @ ab
+                den += j @ j - (J.T @ j) @ ac
+                pieces.append((ab, ac))
+            d = num / (den * (1.0 + lam[q])) if den > 0 and np.isfinite(num) else 0.0
+            theta = float(np.clip(thetas[q] + d, *problems[q].allowed))
+            x = np.array([xs[q][k] + np.nan_to_num(ab - ac * (theta - thetas[q]))
+                          for k, (ab, ac) in enumerate(pieces)])
+            proposals.append((theta, np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)))
+        found = linearise_at(todo, [p[0] for p in proposals], [p[1] for p in proposals])
+        still = []
+        for q, (theta, x), f in zip(todo, proposals, found):
+            new = sum(_sq(v) for v in f[1])
+            if new < rss[q]:
+                gain = (rss[q] - new) / rss[q]
+                thetas[q], xs[q], lin[q], rss[q] = theta, x, f, new
+                lam[q] = max(lam[q] / 3.0, 1e-7)
+                if gain >= rtol:
+                    still.append(q)
+            else:
+                lam[q] *= 4.0
+                if lam[q] <= 1e4:
+                    still.append(q)
+        todo = still
+    out = []
+    for q in range(m):
+        centres, res, jac, jt = lin[q]
+        _, info = strength_information(jac, jt)
+        sd = sigma_m / np.sqrt(info) if info > 0 else np.inf
+        fit = ProgrammeFit(xs[q], np.array([_sq(r) for r in res]), res, jac, centres)
+        out.append(StrengthFit(thetas[q], float(sd), fit))
+    return out

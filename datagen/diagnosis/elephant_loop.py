@@ -1,0 +1,295 @@
+"""The elephant diagnosis: backbone trajectories in, report dict (DESIGN.md report.json) out.
+
+Contract: :func:`run_elephant_loop(backbone, add=None)` returns the same dict shape as the
+human loop (:func:`datagen.diagnosis.loop.run_loop`), so one writer makes report.json,
+report.md, the PNGs and the recording. It never sees anything but the backbone file.
+
+The model under test is the paper's rod trunk (seed 001) with its calibrated uniform
+apparent modulus. Forces are never measured, so each trial's force programme is a nuisance
+fitted to that trial: the nine numbers of the reaching synergy
+(:mod:`datagen.elephant.synergy`), by forward simulation against the measured centres
+(:mod:`datagen.diagnosis.elephant_fit`). Steps:
+
+1. **Calibrate and compare.** Fit every trial's programme under the baseline; errors on the
+   fitting trials and on the held-out trials (every fourth); residuals by trial, section
+   and time, and their trend along the trunk.
+2. **Screen.** The LM score test of each candidate's strength with the programmes profiled
+   out: the strength's sensitivity column, made orthogonal to the programmes' columns.
+3. **Refit** each candidate: one strength shared by the fitting trials, jointly with their
+   programmes (Gauss-Newton standard deviation for the 95 % interval).
+4. **Decide on held-out trials**: their programmes are refitted with the strength fixed at
+   the value the fitting trials gave, and :func:`datagen.diagnosis.decide.decide` judges the
+   held-out misfit (the same rule as for the human model).
+
+Why held-out programmes are refitted: a programme belongs to one reach, so no fitted
+programme can carry over; what carries over, and is tested, is the trunk's physics.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+
+import numpy as np
+from tqdm import tqdm
+
+from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
+from datagen.diagnosis.elephant_fit import (EffectProblem, fit_programmes, fit_strengths,
+                                            linearise, strength_information)
+from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches, simulate_centres
+from datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
+from datagen.diagnosis.threads import single_thread_blas
+from datagen.effects import make_effect
+from datagen.elephant.dynamics import CONTROL_HZ
+from datagen.elephant.synergy import SYNERGY_NAMES, Synergy
+from datagen.elephant.trunk import ElephantTrunk
+from datagen.errors import InputError
+
+CANDIDATES = ("stiffness_gradient", "tissue_viscosity", "anisotropic_stiffness")
+HELDOUT_EVERY = 4  # trials 4, 8, ... are held out
+NOISE_FLOOR_M = 1e-4  # below this the file's own resolution, not markers, limits the fit
+# Start values of the nine numbers, by the measured movement class (mid-range reaches).
+START = {"B": Synergy(130.0, 20.0, 200.0, 0.6, 0.275, 20.0, 2.0, 130.0, 0.8),
+         "BE": Synergy(130.0, 20.0, 165.0, 0.6, 0.275, 250.0, 6.0, 0.0, 0.8)}
+GRID_CENTRES = (0.2, 0.35, 0.5, 0.65, 0.8)
+GRID_WIDTHS = (0.2, 0.32)
+
+
+@lru_cache(maxsize=64)
+def trunk_with(effect: str | None, strength: float) -> ElephantTrunk:
+    if effect is None or strength == 0.0:
+        return ElephantTrunk()
+    return ElephantTrunk(effects=(make_effect(effect, strength, model="elephant"),))
+
+
+def measured_trials(backbone) -> list[MeasuredTrial]:
+    """The loader's trials on the control grid (t from 0 at CONTROL_HZ), checked."""
+    out = []
+    for tr in backbone.trials:
+        t = tr.t_s - tr.t_s[0]
+        if tr.positions_m.shape[1] != 10:
+            raise InputError(f"trial {tr.trial}: the elephant diagnosis needs the 10 section centres")
+        if not np.allclose(np.diff(t), 1.0 / CONTROL_HZ, rtol=1e-3, atol=1e-9):
+            raise InputError(f"trial {tr.trial}: backbones must be sampled at {CONTROL_HZ:g} Hz "
+                             "(the rod model's control rate); resample first")
+        if t.size < 20:
+            raise InputError(f"trial {tr.trial}: {t.size} samples; at least 0.2 s is needed")
+        out.append(MeasuredTrial(tr.trial, tr.movement_class, t, tr.positions_m))
+    if len(out) < 3:
+        raise InputError(f"the elephant diagnosis needs at least 3 trials (2 to fit, 1 held out); got {len(out)}")
+    return out
+
+
+def split(trials) -> tuple[list[int], list[int]]:
+    held = [k for k in range(len(trials)) if (k + 1) % HELDOUT_EVERY == 0] or [len(trials) - 1]
+    return [k for k in range(len(trials)) if k not in held], held
+
+
+def grid_start(trials: list[MeasuredTrial], trunk: ElephantTrunk) -> np.ndarray:
+    """Class start values with the bending bump placed by a coarse grid (one batch)."""
+    rows, owners = [], []
+    for k, tr in enumerate(trials):
+        base = START.get(tr.movement_class, START["BE"]).as_array()
+        for c in GRID_CENTRES:
+            for w in GRID_WIDTHS:
+                p = base.copy()
+                p[3], p[4] = c, w
+                rows.append(p)
+                owners.append(k)
+    sim = simulate_centres([trunk] * len(rows), np.array(rows),
+                           np.array([trials[k].duration_s for k in owners]))
+    best = {}
+    for p, k, c in zip(rows, owners, sim):
+        rss = float(np.sum((trials[k].centres_m - c[: trials[k].t_s.size]) ** 2))
+        if k not in best or rss < best[k][0]:
+            best[k] = (rss, p)
+    return np.array([best[k][1] for k in range(len(trials))])
+
+
+def localise(trials, ks, fit, sigma) -> dict:
+    """Residuals by trial, section and time window, and the trend of the section error
+    along the trunk (a model too stiff or too soft distally leaves a trend)."""
+    per_trial, by_section = [], np.zeros(10)
+    windows = np.zeros(8)
+    count = 0
+    for k, model in zip(ks, fit.centres_m):
+        tr = trials[k]
+        resid = tr.centres_m - model
+        err = np.linalg.norm(resid, axis=2)  # (n_t, 10)
+        per_trial.append({"trial": tr.name, "movement_class": tr.movement_class,
+                          "relative_rms": relative_rms(resid.ravel(), tr.centres_m.ravel()),
+                          "rms_mm": float(np.sqrt(np.mean(resid**2)) * 1e3),
+                          "chi2_per_sample": float(np.mean((resid / sigma) ** 2)),
+                          "tip_rms_mm": float(np.sqrt(np.mean(err[:, -1] ** 2) / 3) * 1e3)})
+        by_section += np.sum(resid**2, axis=(0, 2))
+        windows += [np.sum(c**2) for c in np.array_split(resid, 8, axis=0)]
+        count += err.shape[0]
+    section_rms = np.sqrt(by_section / (3 * count)) * 1e3
+    trend = linear_trend(np.arange(1, 11, dtype=float), section_rms)
+    return {"per_trial": per_trial,
+            "residual_rms_by_section_mm": [float(v) for v in section_rms],
+            "section_trend": trend,
+            "residual_rms_by_time_window_mm": [float(v) for v in np.sqrt(windows / (30 * count / 8)) * 1e3],
+            "worst_section": int(np.argmax(section_rms) + 1),
+            "worst_trial": max(per_trial, key=lambda p: p["chi2_per_sample"])["trial"] if per_trial else None}
+
+
+def curves(trials, ks, fit, heldout) -> list[dict]:
+    """Per trial: the tip's distance from where it started, measured and model (mm)."""
+    out = []
+    for k, model in zip(ks, fit.centres_m):
+        tr = trials[k]
+        out.append({"label": f"{tr.name} ({tr.movement_class})", "t_s": tr.t_s,
+                    "measured": np.linalg.norm(tr.centres_m[:, -1] - tr.centres_m[0, -1], axis=1),
+                    "model": np.linalg.norm(model[:, -1] - tr.centres_m[0, -1], axis=1),
+                    "signal": "tip travel", "plot_scale": 1e3, "plot_unit": "mm",
+                    "heldout": k in heldout})
+    return out
+
+
+def _errors(trials, ks, fit, sigma, n_params) -> dict:
+    resid = np.concatenate(fit.residual)
+    data = np.concatenate([trials[k].centres_m.ravel() for k in ks])
+    rss = float(resid @ resid)
+    return {"error": relative_rms(resid, data),
+            "chi2_per_dof": chi2_per_dof(resid, sigma, n_params),
+            "excess_rms_mm": float(np.sqrt(max(rss / resid.size - sigma**2, 0.0)) * 1e3),
+            "rss_m2": rss}
+
+
+def run_elephant_loop(backbone, add: str | None = None, progress: bool = True,
+                      workers: int | None = None) -> dict:
+    trials = measured_trials(backbone)
+    with single_thread_blas(), parallel_reaches(workers if workers else min(2, os.cpu_count() or 1)):
+        return _run(trials, add, progress)
+
+
+def _run(trials, add, progress) -> dict:
+    fit_k, held_k = split(trials)
+    names = list(CANDIDATES) + ([add] if add is not None and add not in CANDIDATES else [])
+    classes = {n: type(make_effect(n, 0.0, model="elephant")) for n in names}
+    per_trial_sd = [noise_sd_from_differences(t.centres_m[:, 1:], axis=0) for t in trials]
+    sigma = max(float(np.sqrt(np.mean(np.square(per_trial_sd)))), NOISE_FLOOR_M)
+    steps = tqdm(total=2 + 2 * len(names), desc="diagnose elephant", disable=not progress, leave=False)
+    base_trunk = trunk_with(None, 0.0)
+    runs_before = RUNS["reaches"]
+    base = fit_programmes(trials, [base_trunk] * len(trials), grid_start(trials, base_trunk))
+    base_fit, base_held = base.subset(fit_k), base.subset(held_k)
+    n_free = base.numbers.shape[1]
+    steps.update(2)
+    baseline = {
+        **_errors(trials, fit_k, base_fit, sigma, n_free * len(fit_k)),
+        "heldout_error": _errors(trials, held_k, base_held, sigma, 0)["error"],
+        "heldout_excess_rms_mm": _errors(trials, held_k, base_held, sigma, n_free * len(held_k))["excess_rms_mm"],
+        "heldout_chi2_per_dof": chi2_per_dof(np.concatenate(base_held.residual), sigma, n_free * len(held_k)),
+        "parameters": {"youngs_modulus_Pa": float(np.mean(base_trunk.rod_youngs_modulus_Pa))},
+        "force_programmes": {trials[k].name: dict(zip(SYNERGY_NAMES, map(float, base.numbers[k])))
+                             for k in range(len(trials))},
+        "noise_sd": sigma,
+        "fit_units": [trials[k].name for k in fit_k],
+        "heldout_units": [trials[k].name for k in held_k],
+        "localise": localise(trials, fit_k, base_fit, sigma),
+        "localise_heldout": localise(trials, held_k, base_held, sigma),
+    }
+    fit_trials, held_trials = [trials[k] for k in fit_k], [trials[k] for k in held_k]
+
+    # Screen: LM score of each strength with the programmes profiled out (one batch).
+    hs = {name: 0.05 * classes[name].typical for name in names}
+    problems = {name: EffectProblem(lambda th, n=name: trunk_with(n, th), hs[name], classes[name].allowed)
+                for name in names}
+    shifted = [(problems[n].trunk_at(hs[n]), hs[n]) for n in names for _ in fit_k]
+    _, _, _, columns = linearise(fit_trials * len(names), [base_trunk] * (len(names) * len(fit_k)),
+                                 np.tile(base_fit.numbers, (len(names), 1)), shifted, numbers_jacobian=False)
+    screens = {}
+    for q, name in enumerate(names):
+        perps, den = strength_information(base_fit.jacobian, columns[q * len(fit_k):(q + 1) * len(fit_k)])
+        num = sum(p @ r for p, r in zip(perps, base_fit.residual))
+        screens[name] = (num**2 / (sigma**2 * den) if den > 0 else 0.0, num / den if den > 0 else 0.0)
+    steps.update(len(names))
+
+    # Refit every candidate with its strength freed, jointly with the fitting trials'
+    # programmes, started at the screen's one-step estimate when it is on the allowed side.
+    # Half the one-step estimate: the score's linear extrapolation overshoots stiffness
+    # effects, and beyond the optimum reaches can turn non-smooth (a rod going slack), which
+    # stalls Gauss-Newton; approached from below the profile is smooth.
+    starts = [0.5 * screens[n][1] if screens[n][1] > 0 else 0.5 * classes[n].typical for n in names]
+    refit_list = fit_strengths(fit_trials, [problems[n] for n in names], starts, base_fit, sigma)
+    # Held out: each candidate's strength fixed, the held-out programmes refitted; the
+    # baseline's held-out programmes are refitted alongside, from the same start and with
+    # the same iterations, so that no candidate wins by merely getting more of them.
+    nh = len(held_k)
+    held_all = fit_programmes(held_trials * (len(names) + 1),
+                              [base_trunk] * nh + [trunk_with(n, r.strength) for n, r in zip(names, refit_list)
+                                                   for _ in held_k],
+                              np.tile(base_held.numbers, (len(names) + 1, 1)))
+    base_held = held_all.subset(list(range(nh)))
+    held_list = [held_all.subset(list(range((q + 1) * nh, (q + 2) * nh))) for q in range(len(names))]
+    baseline.update({
+        "heldout_error": _errors(trials, held_k, base_held, sigma, 0)["error"],
+        "heldout_excess_rms_mm": _errors(trials, held_k, base_held, sigma, n_free * nh)["excess_rms_mm"],
+        "heldout_chi2_per_dof": chi2_per_dof(np.concatenate(base_held.residual), sigma, n_free * nh),
+        "localise_heldout": localise(trials, held_k, base_held, sigma),
+    })
+    refits = {}
+    for name, refit, held in zip(names, refit_list, held_list):
+        theta, sd = refit.strength, refit.strength_sd
+        decision = decide(float(np.sum(base_held.rss)), float(np.sum(held.rss)),
+                          sum(r.size for r in held.residual), sigma, theta,
+                          (theta - 1.96 * sd, theta + 1.96 * sd), classes[name].allowed)
+        refits[name] = (refit, held, decision, *screens[name])
+    steps.update(len(names))
+    steps.close()
+
+    ranking = []
+    for name in names:
+        refit, held, decision, score, one_step = refits[name]
+        err = _errors(trials, fit_k, refit.programmes, sigma, n_free * len(fit_k) + 1)
+        ranking.append({
+            "effect": name, "score": decision.heldout_reduction, "screen_score_nR2": score,
+            "screen_strength": one_step, "strength": refit.strength,
+            "ci95": [refit.strength - 1.96 * refit.strength_sd, refit.strength + 1.96 * refit.strength_sd],
+            "error": err["error"], "excess_rms_mm": err["excess_rms_mm"],
+            "heldout_error": _errors(trials, held_k, held, sigma, 0)["error"],
+            "heldout_excess_rms_mm": _errors(trials, held_k, held, sigma, n_free * len(held_k))["excess_rms_mm"],
+            "delta_aicc": (err["rss_m2"] - baseline["rss_m2"]) / sigma**2 + 2.0,
+            "heldout_excess_explained": decision.excess_explained,
+            "heldout_chi2_drop": decision.heldout_chi2_drop,
+            "accepted": decision.accepted, "rejected_because": list(decision.reasons),
+        })
+    # Accepted candidates first (the held-out decision), then by how much of the fitting
+    # trials' misfit the refit removes: with only a few held-out reaches, the fitting
+    # trials' chi^2 separates close rivals (a gradient against anisotropy) far better.
+    ranking.sort(key=lambda r: (r["accepted"], -r["delta_aicc"]), reverse=True)
+    ranking = [r for r in ranking if r["effect"] in CANDIDATES] + \
+              [r for r in ranking if r["effect"] not in CANDIDATES]
+    accepted = [r["effect"] for r in ranking if r["accepted"] and r["effect"] in CANDIDATES]
+    missing = accepted[0] if accepted else None
+    chosen = add or missing
+    curves_out = {"baseline": curves(trials, fit_k, base_fit, held_k) + curves(trials, held_k, base_held, held_k)}
+    with_effect = None
+    if chosen is not None:
+        refit, held, decision, _, _ = refits[chosen]
+        row = next(r for r in ranking if r["effect"] == chosen)
+        with_effect = {
+            "effect": chosen, "strength": refit.strength, "ci95": row["ci95"],
+            **_errors(trials, fit_k, refit.programmes, sigma, n_free * len(fit_k) + 1),
+            "heldout_error": row["heldout_error"], "heldout_excess_rms_mm": row["heldout_excess_rms_mm"],
+            "heldout_chi2_per_dof": chi2_per_dof(np.concatenate(held.residual), sigma, n_free * len(held_k)),
+            "parameters": {chosen: refit.strength},
+            "accepted": decision.accepted, "added_by_user": add is not None,
+            "localise": localise(trials, fit_k, refit.programmes, sigma),
+        }
+        curves_out["with_effect"] = curves(trials, fit_k, refit.programmes, held_k) + curves(trials, held_k, held, held_k)
+    return {
+        "model": "elephant", "baseline": baseline, "ranking": ranking,
+        "missing_effect": missing, "with_effect": with_effect,
+        "force_model": "reaching synergy: nine numbers per trial, fitted by forward simulation "
+                       "(datagen.elephant.synergy)",
+        "n_simulations": int(RUNS["reaches"] - runs_before),
+        "decision_rule": {
+            "excess_fraction": EXCESS_FRACTION, "min_heldout_chi2_drop": MIN_HELDOUT_CHI2_DROP,
+            "requires": ["removes >= excess_fraction of the held-out misfit beyond noise",
+                         "held-out chi^2 drop >= min_heldout_chi2_drop",
+                         "strength inside the allowed range", "95% interval excludes 0"]},
+        "_curves": curves_out,
+    }

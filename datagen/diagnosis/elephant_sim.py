@@ -1,0 +1,110 @@
+"""Simulated backbones of many reaches at once: the rod model as the diagnosis calls it.
+
+Contract: :func:`simulate_centres` runs B reaches, each with its own trunk (the model under
+test at some effect strength), synergy numbers and duration, and returns the section
+centres ``(B, n_t, 10, 3)`` at the control rate. Rows are grouped by time step; inside
+:func:`parallel_reaches` large groups are split over worker processes. ``RUNS`` counts the
+reaches simulated, for reports and benchmarks.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+from datagen.diagnosis.threads import single_thread_blas
+from datagen.elephant.dynamics import CONTROL_HZ, default_time_step, simulate_batch
+from datagen.elephant.synergy import Synergy, synergy_programme
+from datagen.elephant.trunk import ElephantTrunk
+
+
+@dataclass(frozen=True)
+class MeasuredTrial:
+    name: str
+    movement_class: str
+    t_s: np.ndarray  # (n_t,) at CONTROL_HZ, from 0
+    centres_m: np.ndarray  # (n_t, 10, 3)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1])
+
+
+RUNS = {"reaches": 0}  # reaches simulated so far in this process (for reports and benches)
+_POOL: dict = {"executor": None, "workers": 1}
+
+
+@contextmanager
+def parallel_reaches(workers: int):
+    """Within this block, large batches of reaches are split over ``workers`` processes."""
+    if workers <= 1:
+        yield
+        return
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as executor:
+        _POOL.update(executor=executor, workers=workers)
+        try:
+            yield
+        finally:
+            _POOL.update(executor=None, workers=1)
+
+
+def _run_group(trunks, programmes, duration_s, dt_s):
+    trunk = trunks if len(set(map(id, trunks))) > 1 else trunks[0]
+    with single_thread_blas():
+        return simulate_batch(trunk, programmes, duration_s, dt_s=dt_s).centres_m
+
+
+def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarray,
+                     time_steps_s: np.ndarray | None = None) -> np.ndarray:
+    """Centres (B, n_t_max, 10, 3) of B reaches, each row its own trunk, numbers and
+    duration (shorter reaches hold their target to the longest duration).
+
+    Rows are grouped by their trunk's stable time step, so a strongly damped candidate
+    does not force its small step on the rest of the batch, and every run of one trunk
+    uses the same step whatever else is in the batch (finite differences between runs
+    then see the physics, not a change of step). ``time_steps_s`` overrides the steps.
+    """
+    RUNS["reaches"] += len(synergies)
+    n_ctrl = int(round(float(np.max(durations_s)) * CONTROL_HZ))
+    programmes = np.stack([synergy_programme(Synergy.from_array(p), trunks[b], d, n_ctrl)
+                           for b, (p, d) in enumerate(zip(synergies, durations_s))])
+    steps = (np.array([time_step(t) for t in trunks]) if time_steps_s is None
+             else np.asarray(time_steps_s, dtype=float))
+    out = np.empty((len(trunks), n_ctrl + 1, 10, 3))
+    jobs = []
+    for dt in np.unique(steps):
+        rows = np.flatnonzero(steps == dt)
+        parts = np.array_split(rows, _POOL["workers"]) if rows.size >= 8 * _POOL["workers"] else [rows]
+        for part in parts:
+            jobs.append((part, ([trunks[i] for i in part], programmes[part], n_ctrl / CONTROL_HZ, dt)))
+    if _POOL["executor"] is not None and len(jobs) > 1:
+        futures = [(part, _POOL["executor"].submit(_run_group, *args)) for part, args in jobs]
+        for part, future in futures:
+            out[part] = future.result()
+    else:
+        for part, args in jobs:
+            out[part] = _run_group(*args)
+    return out
+
+
+def time_step(trunk) -> float:
+    """The trunk's stable explicit step, never longer than the baseline trunk's (cached).
+
+    Why the cap: the step bound is computed at rest, and active tension adds geometric
+    stiffness that does not soften with E; a softened trunk (a gradient, anisotropy) would
+    get a longer step that its tensed reaches do not tolerate.
+    """
+    key = id(trunk)
+    if key not in _STEPS:
+        if "baseline" not in _STEPS:
+            _STEPS["baseline"] = (None, default_time_step(ElephantTrunk()))
+        _STEPS[key] = (trunk, min(default_time_step(trunk), _STEPS["baseline"][1]))
+    return _STEPS[key][1]
+
+
+_STEPS: dict = {}  # id -> (trunk kept alive so the id stays unique, its stable step)

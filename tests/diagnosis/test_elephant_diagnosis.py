@@ -1,0 +1,106 @@
+"""Elephant diagnosis on synthetic backbones with a hidden effect: the right effect, or none.
+
+Four short reaches (1-1.4 s; trial 4 held out) keep each diagnosis to well under a minute;
+the full matrix of the issue (each effect at two strengths and two marker-noise levels, 8
+reaches of 1-3 s) is run by ``python -m datagen.diagnosis.elephant_scorecard`` and quoted
+in docs/diagnosis.md. The diagnosis only sees the measurement file; the tests check what
+it reports against what was planted.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from datagen.diagnosis.elephant_loop import run_elephant_loop
+from datagen.measurements.elephant_backbone import load_elephant_backbone
+from datagen.measurements.synthesize import synthesize
+
+SHORT = {"n_trials": 4, "duration_range_s": (1.0, 1.4)}
+
+
+def _diagnose(tmp_path, hidden, noise="1", seed=3):
+    path = synthesize("elephant", hidden, noise, seed, tmp_path / "m.parquet", **SHORT)
+    return run_elephant_loop(load_elephant_backbone(path), progress=False)
+
+
+def test_null_backbones_report_no_effect(tmp_path):
+    report = _diagnose(tmp_path, "none", seed=4)
+    assert report["missing_effect"] is None
+    assert report["with_effect"] is None
+    # With the right model the misfit is the marker noise.
+    assert 0.85 < report["baseline"]["chi2_per_dof"] < 1.2
+
+
+def _backbone_file(tmp_path, frame):
+    path = tmp_path / "bad.csv"
+    frame.to_csv(path, index=False)
+    return path
+
+
+def _run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "datagen.cli", *args], capture_output=True, text=True)
+
+
+def test_bad_backbones_exit_2_with_one_line(tmp_path):
+    good = synthesize("elephant", "none", "1", 0, tmp_path / "g.csv", n_trials=3,
+                      duration_range_s=(0.3, 0.4))
+    frame = pd.read_csv(good)
+    cases = {
+        "two trials": frame[frame["trial"] != frame["trial"].iloc[0]],
+        "50 Hz": frame[np.isclose((frame["t_s"] * 100).round() % 2, 0)],
+    }
+    for label, bad in cases.items():
+        result = _run_cli("diagnose", "elephant", "--measurements", str(_backbone_file(tmp_path, bad)),
+                          "--out", str(tmp_path / "out"))
+        assert result.returncode == 2, label
+        assert "Traceback" not in result.stderr, label
+        assert len(result.stderr.strip().splitlines()) == 1, (label, result.stderr)
+        assert not (tmp_path / "out" / "report.json").exists(), label
+
+
+def test_planted_stiffness_gradient_is_found_blind_and_the_excess_misfit_halves(tmp_path, monkeypatch):
+    """The command's code path end to end, with every way of opening the truth file made
+    to fail, on reaches of a trunk whose tip is half as stiff as its base."""
+    path = synthesize("elephant", "stiffness_gradient=0.5", "1", 3, tmp_path / "m.csv", **SHORT)
+    truth = tmp_path / "m.truth.json"
+    assert truth.exists()
+    import builtins
+    import io
+    import pathlib
+
+    real_open = builtins.open
+
+    def guarded(file, *a, **k):
+        if str(file).endswith(".truth.json"):
+            raise AssertionError("the diagnosis opened the truth file")
+        return real_open(file, *a, **k)
+
+    monkeypatch.setattr(builtins, "open", guarded)
+    monkeypatch.setattr(io, "open", guarded)
+    real_read = pathlib.Path.read_text
+    monkeypatch.setattr(pathlib.Path, "read_text", lambda self, *a, **k: (
+        guarded(self) if str(self).endswith(".truth.json") else real_read(self, *a, **k)))
+    from datagen.diagnosis.run import diagnose
+
+    report = diagnose("elephant", path, tmp_path / "out", progress=False)
+    assert report["ranking"][0]["effect"] == "stiffness_gradient"
+    assert report["missing_effect"] == "stiffness_gradient"
+    w, b = report["with_effect"], report["baseline"]
+    # The held-out misfit beyond the 3 mm marker noise at least halves (the raw error
+    # cannot: the noise floors it).
+    assert w["heldout_excess_rms_mm"] <= 0.5 * b["heldout_excess_rms_mm"]
+    assert w["heldout_error"] < b["heldout_error"]
+    assert w["ci95"][0] > 0
+    assert w["strength"] == pytest.approx(0.5, abs=0.12)
+    # The noise the diagnosis estimated from the data alone is the planted 3 mm.
+    assert b["noise_sd"] == pytest.approx(3e-3, rel=0.1)
+    saved = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert saved["model"] == "elephant" and saved["missing_effect"] == "stiffness_gradient"
+    for name in ("report.md", "signals.png", "residual_map.png", "diagnosis.rrd"):
+        assert (tmp_path / "out" / name).stat().st_size > 0
