@@ -11,10 +11,10 @@ independent of the force level and leaves the network only the nonlinear effects
 The positive parameters are learned as logarithms so their loss is a relative error.
 
 The series goes through a low-rank basis (:mod:`surrogates.basis`): the responses of a
-population are a smooth family (a few modes, damped), so about ten principal components of
-the training responses span them to 0.3 % (a sixth of the 2 % target), the network predicts
-those coefficients, and one matmul makes the 4000 samples. With a compact network (three
-64-wide layers) the surrogate costs a few microseconds per row, about half of it writing
+population are a smooth family (a few modes, damped), so eight or so principal components
+of the training responses span them to 0.5 % (a quarter of the 2 % target), the network
+predicts those coefficients, and one matmul makes the 4000 samples. With a compact network
+(three 48-wide layers) the surrogate costs a few microseconds per row, much of it writing
 the series out.
 """
 
@@ -71,9 +71,9 @@ def build(db: Database) -> SurrogateSpec:
         model="human",
         inputs=inputs,
         outputs=tuple(outputs),
-        hidden=(64, 64, 64),
+        hidden=(48, 48, 48),
         series_rank=64,
-        series_tolerance=3e-3,
+        series_tolerance=5e-3,
         # The series is the headline signal; its block gets the weight of all scalars.
         output_weights={SERIES: float(len(outputs) - 1)},
     )
