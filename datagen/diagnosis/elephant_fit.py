@@ -91,7 +91,8 @@ def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
     rows, trunk_rows, steps, owners = [], [], [], []
     flags = np.broadcast_to(np.asarray(numbers_jacobian, dtype=bool), (len(trunks),))
     for k, (tr, x) in enumerate(zip(trunks, numbers)):
-        dt = time_step(tr) if shifted is None else min(time_step(tr), time_step(shifted[k][0]))
+        shift = None if shifted is None else shifted[k]
+        dt = time_step(tr) if shift is None else min(time_step(tr), time_step(shift[0]))
         rows.append(x)
         trunk_rows.append(tr)
         steps.append(dt)
@@ -104,11 +105,11 @@ def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
             trunk_rows.append(tr)
             steps.append(dt)
             owners.append((k, j, h))
-        if shifted is not None:
+        if shift is not None:
             rows.append(x)
-            trunk_rows.append(shifted[k][0])
+            trunk_rows.append(shift[0])
             steps.append(dt)
-            owners.append((k, x.size, shifted[k][1]))
+            owners.append((k, x.size, shift[1]))
     durations = np.array([trials[k].duration_s for k, _, _ in owners])
     sim = simulate_centres(trunk_rows, np.array(rows), durations, time_steps_s=np.array(steps))
     n = len(trunks)
@@ -211,11 +212,14 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
     lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
     rss = [np.inf] * m
 
-    def linearise_at(qs, thetas_q, xs_q):
+    def linearise_at(qs, thetas_q, xs_q, full=None):
+        """Rows of candidates ``qs`` at (theta, numbers); ``full[i]`` false: the point only."""
+        full = [True] * len(qs) if full is None else full
         trunks = [problems[q].trunk_at(th) for q, th in zip(qs, thetas_q) for _ in range(n)]
-        shifted = [(problems[q].trunk_at(th + problems[q].step_at(th)), problems[q].step_at(th))
-                   for q, th in zip(qs, thetas_q) for _ in range(n)]
-        c, r, J, jt = linearise(trials * len(qs), trunks, np.concatenate(xs_q), shifted)
+        shifted = [(problems[q].trunk_at(th + problems[q].step_at(th)), problems[q].step_at(th)) if f else None
+                   for q, th, f in zip(qs, thetas_q, full) for _ in range(n)]
+        flags = [f for f in full for _ in range(n)]
+        c, r, J, jt = linearise(trials * len(qs), trunks, np.concatenate(xs_q), shifted, flags)
         return [(c[i * n:(i + 1) * n], r[i * n:(i + 1) * n], J[i * n:(i + 1) * n], jt[i * n:(i + 1) * n])
                 for i in range(len(qs))]
 
@@ -229,12 +233,19 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
             if not np.isfinite(rss[q]):
                 thetas[q] *= 0.5
     lam = [1e-3] * m
-    todo = [q for q in range(m) if np.isfinite(rss[q])]
+    # As in fit_programmes: after an accepted step, propose and linearise at once; after a
+    # rejection only probe (n runs, not 11 n); after an accepted probe, relinearise.
+    mode = {q: "step" for q in range(m) if np.isfinite(rss[q])}
+    done: set = set()
     for _ in range(max_iter):
-        if not todo:
+        qs = [q for q in mode if q not in done or mode[q] == "relinearise"]
+        if not qs:
             break
         proposals = []
-        for q in todo:
+        for q in qs:
+            if mode[q] == "relinearise":
+                proposals.append((thetas[q], xs[q]))
+                continue
             _, res, jac, jt = lin[q]
             num = den = 0.0
             pieces = []
@@ -248,21 +259,31 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
             x = np.array([xs[q][k] + np.nan_to_num(ab - ac * (theta - thetas[q]))
                           for k, (ab, ac) in enumerate(pieces)])
             proposals.append((theta, np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)))
-        found = linearise_at(todo, [p[0] for p in proposals], [p[1] for p in proposals])
-        still = []
-        for q, (theta, x), f in zip(todo, proposals, found):
+        found = linearise_at(qs, [p[0] for p in proposals], [p[1] for p in proposals],
+                             [mode[q] != "probe" for q in qs])
+        for q, (theta, x), f in zip(qs, proposals, found):
             new = sum(_sq(v) for v in f[1])
-            if new < rss[q]:
+            if mode[q] == "relinearise":
+                lin[q], rss[q], mode[q] = f, new, "step"
+            elif new < rss[q]:
                 gain = (rss[q] - new) / rss[q]
-                thetas[q], xs[q], lin[q], rss[q] = theta, x, f, new
+                thetas[q], xs[q], rss[q] = theta, x, new
                 lam[q] = max(lam[q] / 3.0, 1e-7)
-                if gain >= rtol:
-                    still.append(q)
+                if mode[q] == "probe":
+                    mode[q] = "relinearise"
+                else:
+                    lin[q] = f
+                if gain < rtol:
+                    done.add(q)
             else:
                 lam[q] *= 4.0
-                if lam[q] <= 1e4:
-                    still.append(q)
-        todo = still
+                mode[q] = "probe"
+                if lam[q] > 1e4:
+                    done.add(q)
+    stale = [q for q, md in mode.items() if md == "relinearise"]
+    if stale:  # accepted probes still need their Jacobians (the interval is computed there)
+        for q, f in zip(stale, linearise_at(stale, [thetas[q] for q in stale], [xs[q] for q in stale])):
+            lin[q], rss[q] = f, sum(_sq(v) for v in f[1])
     out = []
     for q in range(m):
         centres, res, jac, jt = lin[q]
