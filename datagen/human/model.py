@@ -1,8 +1,9 @@
 """The human trunk model: a subject, effective parameters, effects, and its step responses.
 
-Contract: ``HumanTrunk(anthropometry, params, effects, n_modes)`` stores its arguments;
-the structure and modes are built (and cached per anthropometry and stiffness scale) on first
-use. :meth:`HumanTrunk.simulate` takes a force history at T8, directed anteriorly, of shape
+Contract: ``HumanTrunk(anthropometry, params, effects, n_modes, modal_solver=None)`` stores
+its arguments; the structure and modes are built (and cached per anthropometry and stiffness
+scale) on first use, the modes by the exact sparse eigen-solve unless a ``modal_solver``
+(e.g. ``datagen.human.population_basis.ReducedBasisModes``) is given. :meth:`HumanTrunk.simulate` takes a force history at T8, directed anteriorly, of shape
 (n_t,) or (B, n_t), and returns a :class:`HumanResponse` with T8's anterior displacement (m)
 of the same shape and, on request, every node's translation. With no active effect it runs
 linear modal Newmark exactly, as an FFT convolution with the modes' cached discrete impulse
