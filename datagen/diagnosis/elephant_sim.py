@@ -64,7 +64,7 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
     """Centres (B, n_t_max, 10, 3) of B reaches, each row its own trunk, numbers and
     duration (shorter reaches hold their target to the longest duration).
 
-    Rows are grouped by their trunk's stable time step, so a strongly damped candidate
+    Rows are grouped by their trunk's stable time step (and bulk modulus), so a strongly damped candidate
     does not force its small step on the rest of the batch, and every run of one trunk
     uses the same step whatever else is in the batch (finite differences between runs
     then see the physics, not a change of step). ``time_steps_s`` overrides the steps.
@@ -76,9 +76,12 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
     steps = (np.array([time_step(t) for t in trunks]) if time_steps_s is None
              else np.asarray(time_steps_s, dtype=float))
     out = np.empty((len(trunks), n_ctrl + 1, 10, 3))
+    # One batch shares one rod system's enclosed volumes, so a hydrostatic trunk never
+    # shares a batch with a trunk of another bulk modulus.
+    bulk = np.array([t.bulk_modulus_Pa for t in trunks])
     jobs = []
-    for dt in np.unique(steps):
-        rows = np.flatnonzero(steps == dt)
+    for dt, kappa in sorted(set(zip(steps.tolist(), bulk.tolist()))):
+        rows = np.flatnonzero((steps == dt) & (bulk == kappa))
         parts = np.array_split(rows, _POOL["workers"]) if rows.size >= 8 * _POOL["workers"] else [rows]
         for part in parts:
             jobs.append((part, ([trunks[i] for i in part], programmes[part], n_ctrl / CONTROL_HZ, dt)))
