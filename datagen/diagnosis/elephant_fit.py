@@ -201,8 +201,8 @@ def strength_information(jac, theta_col) -> tuple[list, float]:
 
 
 def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
-                  base: ProgrammeFit, sigma_m: float, max_iter: int = 6,
-                  rtol: float = 1e-4) -> list[StrengthFit]:
+                  base: ProgrammeFit, sigma_m: float, max_iter: int = 12,
+                  rtol: float = 1e-5) -> list[StrengthFit]:
     """For each candidate, the joint least squares of its strength and every trial's numbers
     (arrowhead normal equations solved by the Schur complement on the strength, a
     Levenberg-Marquardt damping per candidate), candidates side by side."""

@@ -210,8 +210,9 @@ def _run(trials, add, progress) -> dict:
     # Refit every candidate with its strength freed, jointly with the fitting trials'
     # programmes, started at the screen's one-step estimate when it is on the allowed side.
     # Half the one-step estimate: the score's linear extrapolation overshoots stiffness
-    # effects, and beyond the optimum reaches can turn non-smooth (a rod going slack), which
-    # stalls Gauss-Newton; approached from below the profile is smooth.
+    # effects, and past the optimum the softened trunk's reaches turn violent (started at
+    # the one-step estimate, a planted gradient of 0.5 was refitted at 0.67 with a misfit
+    # worse than the baseline's); approached from below the profile stays smooth.
     starts = [0.5 * screens[n][1] if screens[n][1] > 0 else 0.5 * classes[n].typical for n in names]
     refit_list = fit_strengths(fit_trials, [problems[n] for n in names], starts, base_fit, sigma)
     # Held out: each candidate's strength fixed, the held-out programmes refitted; the
