@@ -263,8 +263,9 @@ def run(quick: bool = True) -> dict:
         "parquet_write": parquet_write(quick),
         "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
         "usable_cores": len(os.sched_getaffinity(0)),
-        # With autogroup scheduling the kernel shares the cores between sessions, not
-        # processes: while other sessions are busy, a pool of 2 gets no more CPU than 1.
+        # With autogroup scheduling the kernel shares the cores between process sessions
+        # (setsid groups), not processes: while other groups are busy, a pool of 2 gets no
+        # more CPU than 1.
         "kernel_sched_autogroup": _autogroup(),
     }
 
