@@ -208,8 +208,8 @@ def _run(trials, add, progress) -> dict:
     steps.update(len(names))
 
     # Refit every candidate with its strength freed, jointly with the fitting trials'
-    # programmes, started at the screen's one-step estimate when it is on the allowed side.
-    # Half the one-step estimate: the score's linear extrapolation overshoots stiffness
+    # programmes, started at half the screen's one-step estimate when that is on the
+    # allowed side (else at half the typical strength): the score's linear extrapolation overshoots stiffness
     # effects, and past the optimum the softened trunk's reaches turn violent (started at
     # the one-step estimate, a planted gradient of 0.5 was refitted at 0.67 with a misfit
     # worse than the baseline's); approached from below the profile stays smooth.
@@ -252,6 +252,7 @@ def _run(trials, add, progress) -> dict:
             "error": err["error"], "excess_rms_mm": err["excess_rms_mm"],
             "heldout_error": _errors(trials, held_k, held, sigma, 0)["error"],
             "heldout_excess_rms_mm": _errors(trials, held_k, held, sigma, n_free * len(held_k))["excess_rms_mm"],
+            # AIC difference with the noise known: chi^2 change plus 2 per added parameter.
             "delta_aicc": (err["rss_m2"] - baseline["rss_m2"]) / sigma**2 + 2.0,
             "heldout_excess_explained": decision.excess_explained,
             "heldout_chi2_drop": decision.heldout_chi2_drop,
