@@ -33,9 +33,14 @@ HUMAN_PROTOCOL = {"quick": {"force_levels_N": (60.0, 100.0, 140.0), "sample_rate
                   "full": {"force_levels_N": (60.0, 80.0, 100.0, 120.0, 140.0), "sample_rate_hz": 500.0}}
 
 
+# Four reaches of 1-1.4 s (the fourth held out), as in the elephant diagnosis tests: each
+# reach's forces are fitted by forward simulation, so reaches are what a diagnosis costs.
+ELEPHANT_TRIALS = {"n_trials": 4, "duration_range_s": (1.0, 1.4)}
+
+
 def _synth_options(model: str, quick: bool) -> dict:
-    if model != "human":
-        return {}
+    if model == "elephant":
+        return dict(ELEPHANT_TRIALS)
     from datagen.measurements.synth_human import HumanProtocol
 
     return {"protocol": HumanProtocol(**HUMAN_PROTOCOL["quick" if quick else "full"])}

@@ -3,7 +3,8 @@
 Contract: the steps run in order — the human validation against the experimental table
 (which calibrates the subject the later steps use), the quickstart sweep of each model into
 Parquet, a small surrogate per model, the elephant validation against the stereotypical laws,
-the 3D trunk views, and a hidden-effect diagnosis — each writing under ``out_dir``
+the 3D trunk views, and a hidden-effect diagnosis (human; the full run also diagnoses
+elephant backbones) — each writing under ``out_dir``
 and into one recording, ``out_dir/demo.rrd``. ``out_dir/report.md`` and ``demo.json`` are
 written at the end whatever happened. The return value is the exit code: 0 when every step
 ran, 1 when one failed or was skipped, 2 when ``--spawn`` found no viewer or ``--connect``
@@ -68,8 +69,9 @@ def plan(quick: bool):
         ("trunk_views", "3D trunk views (FE nodes and elements, rods by active force)", trunk_views_step, ()),
         ("diagnosis_human", "hidden-effect diagnosis: human", diagnosis_step("human"), ()),
     ]
-    # The elephant diagnosis is not part of this build (docs/diagnosis.md says why), so the
-    # demo's hidden-effect diagnosis is the human one in both modes.
+    if not quick:
+        # A minute of rod-model runs even on four short reaches: the full demo only.
+        steps.append(("diagnosis_elephant", "hidden-effect diagnosis: elephant", diagnosis_step("elephant"), ()))
     return steps
 
 
