@@ -68,6 +68,28 @@ class FitResult:
         return float(self.x[self.names.index(name)])
 
 
+def block_robust_stderr(result: "FitResult", blocks: list[slice]) -> np.ndarray:
+    """Standard errors that stay honest when the noise is correlated within blocks.
+
+    The cluster sandwich (J^T J)^-1 [sum_b (J_b^T r_b)(J_b^T r_b)^T] (J^T J)^-1 with the
+    small-sample factor G/(G-1) (n-1)/(n-p), G blocks. Why: noise that enters through the
+    model's input (the load cell's, carried through the trunk's dynamics into the
+    displacement) is correlated over the trunk's response time, so the white-noise
+    covariance s^2 (J^T J)^-1 is too narrow; blocks longer than that correlation time are
+    nearly independent.
+    """
+    J, r = result.jacobian, result.residual
+    n, p = J.shape
+    g = len(blocks)
+    if g < 2 or n <= p:
+        return np.full(p, np.inf)
+    bread = np.linalg.pinv(J.T @ J)
+    scores = np.array([J[b].T @ r[b] for b in blocks])
+    meat = scores.T @ scores
+    cov = (g / (g - 1)) * ((n - 1) / (n - p)) * bread @ meat @ bread
+    return np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
+
+
 def aicc(rss: float, n: int, k: int) -> float:
     """Corrected Akaike criterion n ln(RSS/n) + 2k + 2k(k+1)/(n-k-1)."""
     return float(n * np.log(rss / n) + 2 * k + 2 * k * (k + 1) / max(n - k - 1, 1))

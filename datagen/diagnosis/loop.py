@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from datagen.diagnosis.adapter import DiagnosisModel
 from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
-from datagen.diagnosis.fitting import FitProblem, evaluate, fit
+from datagen.diagnosis.fitting import FitProblem, block_robust_stderr, evaluate, fit
 from datagen.diagnosis.lockstep import fit_lockstep
 from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
 from datagen.diagnosis.screen import score_test
@@ -58,6 +58,26 @@ def _problem(adapter: DiagnosisModel, units, effect: str | None, x0=None) -> Fit
         np.append(adapter.base_step, 0.05 * cls.typical),
         predict, adapter.data(units), adapter.sigma,
     )
+
+
+BLOCKS_PER_UNIT = 8  # each fitted record cut into eighths for the block-robust interval
+
+
+def time_blocks(unit_sizes: list[int], per_unit: int = BLOCKS_PER_UNIT) -> list[slice]:
+    """Contiguous blocks of the concatenated residual: each unit cut into equal parts."""
+    blocks, start = [], 0
+    for size in unit_sizes:
+        edges = np.linspace(start, start + size, per_unit + 1).astype(int)
+        blocks += [slice(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+        start += size
+    return blocks
+
+
+def robust_ci95(result, name: str, blocks: list[slice]) -> tuple[float, float]:
+    """The wider of the white-noise (Wald) and the block-robust 95 % intervals."""
+    i = result.names.index(name)
+    sd = max(result.stderr[i], block_robust_stderr(result, blocks)[i])
+    return float(result.x[i] - 1.959964 * sd), float(result.x[i] + 1.959964 * sd)
 
 
 def _errors(adapter, result, units) -> dict:
@@ -138,10 +158,11 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     held_predictions = adapter.predict_many(
         held_units, [(name, r.x[None, :p], r.x[p:]) for name, r in zip(names, fitted)])
     held_data = adapter.data(held_units)
+    blocks = time_blocks([adapter.data([u]).size for u in fit_units])
     refits = {}
     for name, result, y_held in zip(names, fitted, held_predictions):
         held = _Held(held_data - y_held[0], y_held[0])
-        strength, ci = result.value(name), result.ci95(name)
+        strength, ci = result.value(name), robust_ci95(result, name, blocks)
         decision = decide(base_held.rss, float(held.residual @ held.residual), held.residual.size,
                           adapter.sigma, strength, ci, classes[name].allowed)
         refits[name] = (result, held, decision)
@@ -159,7 +180,7 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
             "screen_r2": s.r_squared,
             "screen_strength": s.strength_step,
             "strength": result.value(name),
-            "ci95": list(result.ci95(name)),
+            "ci95": list(robust_ci95(result, name, blocks)),
             "error": relative_rms(result.residual, adapter.data(fit_units)),
             "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
             "delta_aicc": result.aicc - base.aicc,
@@ -180,7 +201,7 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
         with_effect = {
             "effect": chosen,
             "strength": result.value(chosen),
-            "ci95": list(result.ci95(chosen)),
+            "ci95": list(robust_ci95(result, chosen, blocks)),
             **_errors(adapter, result, fit_units),
             "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
             "heldout_chi2_per_dof": chi2_per_dof(held.residual, adapter.sigma, 0),
