@@ -229,9 +229,10 @@ def _autogroup() -> bool | None:
 def run(quick: bool = True) -> dict:
     from distributed import LocalCluster
 
-    # Enough samples that pool and cluster start-up and per-shard overhead are amortised;
-    # eight human shards (four per worker) keep the tail short.
-    n_human, n_elephant, repeats = (128, 16, 1) if quick else (512, 48, 3)
+    # Enough samples that pool and cluster start-up and per-shard overhead are amortised
+    # (with 512 subjects a run lasts 4-5 s and the scaling moved by 0.15 between runs);
+    # sixteen human shards (eight per worker) keep the tail short.
+    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 96, 3)
     load_before = os.getloadavg()[0]
     physics = human_physics_ms(16 if quick else 64)
     start = time.perf_counter()
@@ -241,10 +242,12 @@ def run(quick: bool = True) -> dict:
     ) as cluster:
         cluster_start_s = time.perf_counter() - start
         root = Path(tmp)
-        human = _model_figures("human", HUMAN, n_human, max(1, n_human // 8), repeats, root, cluster)
-        # Reaches batch within a shard: two shards, one per worker, keep the batches large.
-        elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // 2), repeats,
-                                  root, cluster)
+        human = _model_figures("human", HUMAN, n_human, max(1, n_human // (8 if quick else 16)), repeats,
+                               root, cluster)
+        # Reaches batch within a shard, so shards are few; four rather than two, because
+        # with two the Dask scheduler at times ran both on one worker (Dask/pool 1.6).
+        elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 4)),
+                                  repeats, root, cluster)
     return {
         "sweep_throughput": {
             "human_subjects_per_s_2_workers": human["samples_per_s_pool_2_workers"],
