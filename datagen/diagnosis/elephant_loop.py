@@ -179,9 +179,6 @@ def _run(trials, add, progress) -> dict:
     steps.update(2)
     baseline = {
         **_errors(trials, fit_k, base_fit, sigma, n_free * len(fit_k)),
-        "heldout_error": _errors(trials, held_k, base_held, sigma, 0)["error"],
-        "heldout_excess_rms_mm": _errors(trials, held_k, base_held, sigma, n_free * len(held_k))["excess_rms_mm"],
-        "heldout_chi2_per_dof": chi2_per_dof(np.concatenate(base_held.residual), sigma, n_free * len(held_k)),
         "parameters": {"youngs_modulus_Pa": float(np.mean(base_trunk.rod_youngs_modulus_Pa))},
         "force_programmes": {trials[k].name: dict(zip(SYNERGY_NAMES, map(float, base.numbers[k])))
                              for k in range(len(trials))},
@@ -189,8 +186,7 @@ def _run(trials, add, progress) -> dict:
         "fit_units": [trials[k].name for k in fit_k],
         "heldout_units": [trials[k].name for k in held_k],
         "localise": localise(trials, fit_k, base_fit, sigma),
-        "localise_heldout": localise(trials, held_k, base_held, sigma),
-    }
+    }  # the held-out figures follow the held-out refit below
     fit_trials, held_trials = [trials[k] for k in fit_k], [trials[k] for k in held_k]
 
     # Screen: LM score of each strength with the programmes profiled out (one batch).
@@ -225,10 +221,11 @@ def _run(trials, add, progress) -> dict:
                               np.tile(base_held.numbers, (len(names) + 1, 1)))
     base_held = held_all.subset(list(range(nh)))
     held_list = [held_all.subset(list(range((q + 1) * nh, (q + 2) * nh))) for q in range(len(names))]
+    base_held_err = _errors(trials, held_k, base_held, sigma, n_free * nh)
     baseline.update({
-        "heldout_error": _errors(trials, held_k, base_held, sigma, 0)["error"],
-        "heldout_excess_rms_mm": _errors(trials, held_k, base_held, sigma, n_free * nh)["excess_rms_mm"],
-        "heldout_chi2_per_dof": chi2_per_dof(np.concatenate(base_held.residual), sigma, n_free * nh),
+        "heldout_error": base_held_err["error"],
+        "heldout_excess_rms_mm": base_held_err["excess_rms_mm"],
+        "heldout_chi2_per_dof": base_held_err["chi2_per_dof"],
         "localise_heldout": localise(trials, held_k, base_held, sigma),
     })
     refits = {}
@@ -245,13 +242,14 @@ def _run(trials, add, progress) -> dict:
     for name in names:
         refit, held, decision, score, one_step = refits[name]
         err = _errors(trials, fit_k, refit.programmes, sigma, n_free * len(fit_k) + 1)
+        held_err = _errors(trials, held_k, held, sigma, n_free * len(held_k))
         ranking.append({
             "effect": name, "score": decision.heldout_reduction, "screen_score_nR2": score,
             "screen_strength": one_step, "strength": refit.strength,
             "ci95": [refit.strength - 1.96 * refit.strength_sd, refit.strength + 1.96 * refit.strength_sd],
             "error": err["error"], "excess_rms_mm": err["excess_rms_mm"],
-            "heldout_error": _errors(trials, held_k, held, sigma, 0)["error"],
-            "heldout_excess_rms_mm": _errors(trials, held_k, held, sigma, n_free * len(held_k))["excess_rms_mm"],
+            "heldout_error": held_err["error"], "heldout_excess_rms_mm": held_err["excess_rms_mm"],
+            "heldout_chi2_per_dof": held_err["chi2_per_dof"],
             # AIC difference with the noise known: chi^2 change plus 2 per added parameter.
             "delta_aicc": (err["rss_m2"] - baseline["rss_m2"]) / sigma**2 + 2.0,
             "heldout_excess_explained": decision.excess_explained,
@@ -276,7 +274,7 @@ def _run(trials, add, progress) -> dict:
             "effect": chosen, "strength": refit.strength, "ci95": row["ci95"],
             **_errors(trials, fit_k, refit.programmes, sigma, n_free * len(fit_k) + 1),
             "heldout_error": row["heldout_error"], "heldout_excess_rms_mm": row["heldout_excess_rms_mm"],
-            "heldout_chi2_per_dof": chi2_per_dof(np.concatenate(held.residual), sigma, n_free * len(held_k)),
+            "heldout_chi2_per_dof": row["heldout_chi2_per_dof"],
             "parameters": {chosen: refit.strength},
             "accepted": decision.accepted, "added_by_user": add is not None,
             "localise": localise(trials, fit_k, refit.programmes, sigma),
