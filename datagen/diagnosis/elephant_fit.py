@@ -136,6 +136,17 @@ def _lm_step(J, r, lam, extra=None):
     return [np.linalg.lstsq(A, rhs, rcond=1e-12)[0] for rhs in (J.T @ r, J.T @ extra)]
 
 
+def _after_step(accepted: bool, gain: float, lam: float, with_jacobian: bool, rtol: float):
+    """Levenberg-Marquardt bookkeeping shared by both fits: (damping, next mode, finished).
+
+    Modes: "step" (propose and linearise there at once), "probe" (after a rejection, only
+    run the more damped proposal), "relinearise" (an accepted probe needs its Jacobian).
+    """
+    if accepted:
+        return max(lam / 3.0, 1e-7), ("step" if with_jacobian else "relinearise"), gain < rtol
+    return lam * 4.0, "probe", lam * 4.0 > 1e4
+
+
 def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
                    max_iter: int = 12, rtol: float = 1e-4) -> ProgrammeFit:
     """Each trial's nine numbers under its own trunk, side by side (see the module doc).
@@ -168,20 +179,15 @@ def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
             if mode[k] == "relinearise":
                 centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], new
                 mode[k] = "step"
-            elif new < rss[k]:
-                gain = (rss[k] - new) / rss[k]
-                x[k], rss[k], centres[k], res[k] = points[i], new, c[i], r[i]
-                lam[k] = max(lam[k] / 3.0, 1e-7)
-                if J[i] is not None:
-                    jac[k] = J[i]
-                else:
-                    mode[k] = "relinearise"
-                if gain < rtol:
-                    done.add(k)
             else:
-                lam[k] *= 4.0
-                mode[k] = "probe"
-                if lam[k] > 1e4:
+                accepted = new < rss[k]
+                gain = (rss[k] - new) / rss[k] if accepted else 0.0
+                if accepted:
+                    x[k], rss[k], centres[k], res[k] = points[i], new, c[i], r[i]
+                    if J[i] is not None:
+                        jac[k] = J[i]
+                lam[k], mode[k], finished = _after_step(accepted, gain, lam[k], J[i] is not None, rtol)
+                if finished:
                     done.add(k)
     stale = [k for k, m in mode.items() if m == "relinearise"]
     if stale:  # accepted probes still need their Jacobians
@@ -265,20 +271,16 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
             new = sum(_sq(v) for v in f[1])
             if mode[q] == "relinearise":
                 lin[q], rss[q], mode[q] = f, new, "step"
-            elif new < rss[q]:
-                gain = (rss[q] - new) / rss[q]
-                thetas[q], xs[q], rss[q] = theta, x, new
-                lam[q] = max(lam[q] / 3.0, 1e-7)
-                if mode[q] == "probe":
-                    mode[q] = "relinearise"
-                else:
-                    lin[q] = f
-                if gain < rtol:
-                    done.add(q)
             else:
-                lam[q] *= 4.0
-                mode[q] = "probe"
-                if lam[q] > 1e4:
+                accepted = new < rss[q]
+                gain = (rss[q] - new) / rss[q] if accepted else 0.0
+                with_jacobian = mode[q] != "probe"
+                if accepted:
+                    thetas[q], xs[q], rss[q] = theta, x, new
+                    if with_jacobian:
+                        lin[q] = f
+                lam[q], mode[q], finished = _after_step(accepted, gain, lam[q], with_jacobian, rtol)
+                if finished:
                     done.add(q)
     stale = [q for q, md in mode.items() if md == "relinearise"]
     if stale:  # accepted probes still need their Jacobians (the interval is computed there)
