@@ -10,9 +10,11 @@ reaches simulated, for reports and benchmarks.
 from __future__ import annotations
 
 import multiprocessing
+import weakref
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -102,12 +104,15 @@ def time_step(trunk) -> float:
     stiffness that does not soften with E; a softened trunk (a gradient, anisotropy) would
     get a longer step that its tensed reaches do not tolerate.
     """
-    key = id(trunk)
-    if key not in _STEPS:
-        if "baseline" not in _STEPS:
-            _STEPS["baseline"] = (None, default_time_step(ElephantTrunk()))
-        _STEPS[key] = (trunk, min(default_time_step(trunk), _STEPS["baseline"][1]))
-    return _STEPS[key][1]
+    if trunk not in _STEPS:
+        _STEPS[trunk] = min(default_time_step(trunk), _baseline_step())
+    return _STEPS[trunk]
 
 
-_STEPS: dict = {}  # id -> (trunk kept alive so the id stays unique, its stable step)
+@lru_cache(maxsize=1)
+def _baseline_step() -> float:
+    return default_time_step(ElephantTrunk())
+
+
+# Per trunk object; an entry goes when its trunk does (a scan over strengths makes many).
+_STEPS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
