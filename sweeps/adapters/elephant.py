@@ -6,16 +6,30 @@ plus a stiffness and effect configuration; each condition is one stiffness case 
 modulus and gradient). Rows that share a trunk (same moduli and effects) are simulated in one
 ``simulate_batch`` call, which is where the model is fast; a batch that raises is rerun one
 sample at a time so that only the bad sample becomes a ``failed`` row.
+
+Time step: a trunk's own stable explicit step (``default_time_step``, computed at rest), never
+longer than the uniform 1e6 Pa baseline trunk's, the cap the diagnosis applies too
+(``datagen.diagnosis.elephant_sim.time_step``). The rest bound sees only E; active tension
+adds geometric stiffness T / l that does not soften with E, so a softened trunk's longer
+rest step blew up under tensed reaches (measured on ``elephant_gradients.toml``: every
+``set4`` and g > 0.6 row that went unstable at its own 2-2.5 ms step runs at the 1 ms cap).
+
+Per process, each trunk (moduli, gradient, effects) is built once with its time step and its
+rest equilibrium (:func:`_prepared`); :meth:`ElephantAdapter.warm` builds the sample-independent
+ones before a local pool forks, so its workers inherit them. Outputs are computed for a whole
+batch at once from one contiguous copy of the recorded positions.
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import numpy as np
 
 from datagen.elephant.geometry import NODES_PER_SECTION
 from datagen.io.schema import TableLayout
 from sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
-from sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
+from sweeps.adapters.effect_specs import PREFIX, effect_columns, effect_specs, effects_of
 from sweeps.adapters.elephant_programme import (
     N_SEGMENTS, final_forces, force_programme, modulus_profile, segment_moduli,
 )
@@ -143,6 +157,25 @@ class ElephantAdapter(Adapter):
                 "length_m": trunk.length_m, "total_mass_kg": trunk.total_mass_kg,
                 "control_hz": 100.0}
 
+    def warm(self, definition) -> None:
+        """Build the trunks that do not depend on the sample (a case with its own moduli and no
+        gradient, every effect strength fixed), with their step and rest equilibrium."""
+        from sweeps.distributions import Fixed
+
+        fixed = {PREFIX + n: s for n, s in definition.effects}
+        fixed.update({n: d.value for n, d in definition.parameters if isinstance(d, Fixed)})
+        columns = effect_columns(definition)
+        if not all(c in fixed for c in columns):
+            return  # a swept strength: every sample has its own trunk
+        effects = tuple((c, float(fixed[c])) for c in columns)
+        for case in definition.task["stiffness_cases"]:
+            if case["youngs_modulus_Pa"] is None or case["apply_gradient"]:
+                continue
+            prepared = _prepared(tuple(float(e) for e in case["youngs_modulus_Pa"]), 0.0, effects)
+            prepared.time_step(definition.task["record_hz"])
+            # Every programme starts from rest (its weight is 0 at t = 0): zero tensions.
+            prepared.equilibrium(np.zeros(prepared.trunk.topology.n_rods))
+
     # -- running ---------------------------------------------------------------------------
     def _stiffness(self, case: dict, sample: dict) -> tuple[tuple[float, ...], float]:
         regions = case["youngs_modulus_Pa"] or (sample["youngs_modulus_base_Pa"],) * 3
@@ -170,8 +203,7 @@ class ElephantAdapter(Adapter):
 
     def _run_group(self, definition, regions, gradient, effects, rows):
         try:
-            trunk = self._trunk(regions, gradient, effects)
-            outputs = self._simulate(definition, trunk, rows)
+            outputs = self._simulate(definition, _prepared(regions, gradient, effects), rows)
         except Exception as exc:  # noqa: BLE001 - isolate the failing sample below
             if len(rows) == 1:
                 return [failed_row(rows[0], exc)]
@@ -182,57 +214,122 @@ class ElephantAdapter(Adapter):
             result.append(failed_row(keys, out) if isinstance(out, Exception) else ok_row(keys, out))
         return result
 
-    @staticmethod
-    def _trunk(regions, gradient, effects):
-        from datagen.effects import make_effect
-        from datagen.elephant.trunk import ElephantTrunk
-
-        length = ElephantTrunk().length_m
-        profile = modulus_profile(regions, gradient)
-        return ElephantTrunk(youngs_modulus_Pa=lambda arc: profile(arc, length),
-                             effects=effects_of("elephant", effects, make_effect))
-
-    def _simulate(self, definition, trunk, rows) -> list:
+    def _simulate(self, definition, prepared: "_Prepared", rows) -> list:
         from datagen.elephant import kinematics
         from datagen.elephant.dynamics import simulate_batch
 
         task, outputs = definition.task, definition.outputs
+        trunk = prepared.trunk
         programmes = np.stack([
             force_programme(*(r[name] for name in FORCE_LISTS), r["reach_duration_s"],
                             task["duration_s"]) for r in rows])
-        trajectory = simulate_batch(trunk, programmes, task["duration_s"], record_hz=task["record_hz"])
-        rest_lengths = kinematics.segment_lengths(trunk.rest_positions_m[::NODES_PER_SECTION])
+        # The same tensions simulate_batch derives; its start is their first control's
+        # equilibrium, here taken from the trunk's cache instead of solved per call.
+        first = trunk.rod_tensions(programmes)[:, 0]
+        start = np.stack([prepared.equilibrium(tensions) for tensions in first])
+        trajectory = simulate_batch(trunk, programmes, task["duration_s"],
+                                    dt_s=prepared.time_step(task["record_hz"]),
+                                    record_hz=task["record_hz"], initial_positions_m=start)
+        # One contiguous copy: a row of the recorded (time, node, xyz, batch) layout is a
+        # strided view, one cache line per number, for every pass over it.
+        positions = np.ascontiguousarray(trajectory.positions_m)  # (B, n_t, N, 3)
+        centres = positions[:, :, ::NODES_PER_SECTION]
+        results: list = [None] * len(rows)
+        finite = np.isfinite(positions).all(axis=(1, 2, 3))
+        for b in np.flatnonzero(~finite):
+            results[b] = SimulationUnstable("non-finite node positions")
+        reach = np.abs(positions[finite]).max(axis=(1, 2, 3))
+        for b in np.flatnonzero(finite)[reach > 3.0 * trunk.length_m]:
+            results[b] = SimulationUnstable("node positions left 3 trunk lengths (runaway)")
         lo, hi = SEGMENT_STRETCH_LIMITS
-        results: list = []
-        for b in range(len(rows)):
-            positions = trajectory.positions_m[b]
-            if not np.all(np.isfinite(positions)):
-                results.append(SimulationUnstable("non-finite node positions"))
-                continue
-            if np.max(np.abs(positions)) > 3.0 * trunk.length_m:
-                results.append(SimulationUnstable("node positions left 3 trunk lengths (runaway)"))
-                continue
-            centres = trajectory.centres_m[b]
-            stretch = kinematics.segment_lengths(centres) / rest_lengths
-            if stretch.min() < lo or stretch.max() > hi:
-                results.append(SimulationUnstable(
-                    f"segment length reached {stretch.min():.2f}..{stretch.max():.2f} x rest, outside "
-                    f"[{lo}, {hi}]: the truss collapsed or tore"))
-                continue
-            tip = kinematics.tip_position(centres)
-            out: dict = {"tip_x_m": tip[:, 0], "tip_z_m": tip[:, 2]}
+        kept = np.flatnonzero([r is None for r in results])
+        if not kept.size:
+            return results
+        stretch = kinematics.segment_lengths(centres[kept]) / prepared.rest_segment_lengths_m
+        for b, smin, smax in zip(kept, stretch.min(axis=(1, 2)), stretch.max(axis=(1, 2))):
+            if smin < lo or smax > hi:
+                results[b] = SimulationUnstable(
+                    f"segment length reached {smin:.2f}..{smax:.2f} x rest, outside "
+                    f"[{lo}, {hi}]: the truss collapsed or tore")
+        ok = np.flatnonzero([r is None for r in results])
+        if not ok.size:
+            return results
+        tip = kinematics.tip_position(centres[ok])  # (K, n_t, 3)
+        if outputs["scalars"]:
+            final = centres[ok, -1]
+            k_alpha, k_beta = kinematics.segment_curvature_components(final)
+            lengths = kinematics.segment_lengths(final)
+            volume = kinematics.trunk_volume(positions[ok])
+            volume_change = np.abs(volume / volume[:, :1] - 1.0).max(axis=1)
+        for k, b in enumerate(ok):
+            out: dict = {"tip_x_m": tip[k, :, 0], "tip_z_m": tip[k, :, 2]}
             if outputs["scalars"]:
-                volume = kinematics.trunk_volume(positions)
                 out.update({
-                    "curvature_signed_deg_per_m": kinematics.segment_curvature_signed(centres[-1]),
-                    "curvature_deg_per_m": kinematics.segment_curvature(centres[-1]),
-                    "segment_length_m": kinematics.segment_lengths(centres[-1]),
-                    "tip_final_x_m": tip[-1, 0], "tip_final_z_m": tip[-1, 2],
-                    "volume_m3": volume[-1],
-                    "volume_change_max_rel": float(np.max(np.abs(volume / volume[0] - 1.0))),
+                    "curvature_signed_deg_per_m": k_alpha[k],
+                    "curvature_deg_per_m": np.hypot(k_alpha[k], k_beta[k]),
+                    "segment_length_m": lengths[k],
+                    "tip_final_x_m": tip[k, -1, 0], "tip_final_z_m": tip[k, -1, 2],
+                    "volume_m3": volume[k, -1],
+                    "volume_change_max_rel": float(volume_change[k]),
                 })
             if outputs["all_nodes"]:
-                out["node_positions_m"] = positions.reshape(-1)
-            results.append({k: v for k, v in out.items()
-                            if k in outputs["series"] or k not in TIP_SERIES})
+                out["node_positions_m"] = positions[b].reshape(-1)
+            results[b] = {k_: v for k_, v in out.items()
+                          if k_ in outputs["series"] or k_ not in TIP_SERIES}
         return results
+
+
+class _Prepared:
+    """One trunk with what every batch on it reuses: its capped step per record rate, its
+    rest segment lengths and its equilibria by first-control tensions."""
+
+    def __init__(self, trunk):
+        from datagen.elephant import kinematics
+
+        self.trunk = trunk
+        self.rest_segment_lengths_m = kinematics.segment_lengths(trunk.rest_positions_m[::NODES_PER_SECTION])
+        self._steps: dict[float, float] = {}
+        self._equilibria: dict[bytes, np.ndarray] = {}
+
+    def time_step(self, record_hz: float) -> float:
+        if record_hz not in self._steps:
+            from datagen.elephant.dynamics import default_time_step
+
+            self._steps[record_hz] = min(default_time_step(self.trunk, record_hz),
+                                         _baseline_step(record_hz))
+        return self._steps[record_hz]
+
+    def equilibrium(self, tensions: np.ndarray) -> np.ndarray:
+        """Static equilibrium under these rod tensions (the solve simulate_batch would do)."""
+        from datagen.elephant.statics import static_equilibrium
+
+        tensions = np.ascontiguousarray(tensions, dtype=float) + 0.0  # -0.0 -> 0.0: one key
+        key = tensions.tobytes()
+        if key not in self._equilibria:
+            x = static_equilibrium(self.trunk.rod_system, tensions,
+                                   rest_positions_m=self.trunk.rest_positions_m)
+            x.flags.writeable = False  # shared by every later batch on this trunk
+            self._equilibria[key] = x
+        return self._equilibria[key]
+
+
+@lru_cache(maxsize=32)
+def _prepared(regions: tuple, gradient: float, effects: tuple) -> _Prepared:
+    """The trunk of these moduli and effects, built once per process (a continuous gradient
+    makes a trunk per sample, hence the bound)."""
+    from datagen.effects import make_effect
+    from datagen.elephant.trunk import ElephantTrunk
+
+    profile = modulus_profile(regions, gradient)
+    length = ElephantTrunk().length_m
+    return _Prepared(ElephantTrunk(youngs_modulus_Pa=lambda arc: profile(arc, length),
+                                   effects=effects_of("elephant", effects, make_effect)))
+
+
+@lru_cache(maxsize=None)
+def _baseline_step(record_hz: float) -> float:
+    """Stable step of the uniform 1e6 Pa trunk: the cap on every trunk's step."""
+    from datagen.elephant.dynamics import default_time_step
+    from datagen.elephant.trunk import ElephantTrunk
+
+    return default_time_step(ElephantTrunk(), record_hz)

@@ -1,6 +1,7 @@
 """The real adapters against physics the adapters must not break: superposition of the
 linear human model, the static limit of a step, BMI, the elephant's mirror symmetry and
-stiffness scaling, and batched rows equal to rows run alone."""
+stiffness scaling, batched rows equal to rows run alone, and a softened trunk's step capped
+at the baseline trunk's."""
 
 import textwrap
 
@@ -154,7 +155,7 @@ def test_unidentifiable_response_is_a_failed_row_that_keeps_its_series(tmp_path)
     assert np.isnan(row.d0_mm) and np.isfinite(row.t8_displacement_mm).all()
 
 
-COLLAPSING = """
+SOFT_TIP = """
 [sweep]
 model = "elephant"
 n_samples = 1
@@ -182,12 +183,47 @@ youngs_modulus_Pa = 1.0e6
 """
 
 
-def test_a_collapsing_truss_is_an_unstable_row_and_the_sweep_goes_on(tmp_path):
-    # Strong radial squeezing of a soft distal third folds its sections: not a reach.
-    db = run_sweep(write(tmp_path, "c.toml", COLLAPSING), tmp_path / "db", progress=False)
+@pytest.fixture
+def fresh_trunk_cache():
+    """The adapter keeps prepared trunks (and their steps) per process: start and end clean."""
+    from sweeps.adapters import elephant
+
+    elephant._prepared.cache_clear()
+    yield elephant
+    elephant._prepared.cache_clear()
+
+
+def test_a_softened_trunk_runs_at_the_baseline_step(tmp_path, fresh_trunk_cache):
+    # A soft distal third lowers the rest bound's highest frequency, so the trunk's own step
+    # is 2 ms; this strongly squeezed reach then blew up (segments 0.06..2.2 x rest). At the
+    # baseline trunk's 1 ms step it runs, and a 0.5 ms step gives the same tip.
+    from datagen.elephant.dynamics import default_time_step, simulate_batch
+    from sweeps.adapters.elephant_programme import force_programme
+
+    elephant = fresh_trunk_cache
+    db = run_sweep(write(tmp_path, "c.toml", SOFT_TIP), tmp_path / "db", progress=False)
+    df = read_table(db).to_pandas().set_index("stiffness_case")
+    assert (df.status == "ok").all()
+    for case in ("soft_tip", "uniform"):
+        lengths = np.asarray(df.loc[case, "segment_length_m"])
+        assert np.all((lengths > 0.9 * 1.85 / 9) & (lengths < 1.1 * 1.85 / 9))
+    prepared = elephant._prepared((3.0e6, 1.0e6, 0.3e6), 0.0, ())
+    assert default_time_step(prepared.trunk) > prepared.time_step(100.0) == elephant._baseline_step(100.0)
+    row = df.loc["soft_tip"]
+    programme = force_programme(row.delta_force_longitudinal_N, row.mean_force_longitudinal_N,
+                                row.force_radial_N, row.reach_duration_s, 2.0)
+    fine = simulate_batch(prepared.trunk, programme[None], 2.0, dt_s=5.0e-4).centres_m[0, :, -1]
+    np.testing.assert_allclose(row.tip_x_m, fine[:, 0], atol=1e-3)
+    np.testing.assert_allclose(row.tip_z_m, fine[:, 2], atol=1e-3)
+
+
+def test_a_collapsing_truss_is_an_unstable_row_and_the_sweep_goes_on(tmp_path, fresh_trunk_cache,
+                                                                       monkeypatch):
+    # Without the cap (the trunk's own 2 ms step) the soft tip's sections fold: the row is
+    # unstable with the reason, and the other stiffness case still runs.
+    monkeypatch.setattr(fresh_trunk_cache, "_baseline_step", lambda record_hz: float("inf"))
+    db = run_sweep(write(tmp_path, "c.toml", SOFT_TIP), tmp_path / "db", progress=False)
     df = read_table(db).to_pandas().set_index("stiffness_case")
     assert df.loc["soft_tip", "status"] == "unstable"
     assert "collapsed" in df.loc["soft_tip", "reason"]
     assert df.loc["uniform", "status"] == "ok"
-    lengths = np.asarray(df.loc["uniform", "segment_length_m"])
-    assert np.all((lengths > 0.5 * 1.85 / 9) & (lengths < 2 * 1.85 / 9))
