@@ -3,9 +3,10 @@
 Each sample is one commanded force programme (see :mod:`sweeps.adapters.elephant_programme`)
 plus a stiffness and effect configuration; each condition is one stiffness case (the
 ``[[task.stiffness_cases]]`` tables, Table S1-style region moduli, or the sample's own base
-modulus and gradient). Rows that share a trunk (same moduli and effects) are simulated in one
-``simulate_batch`` call, which is where the model is fast; a batch that raises is rerun one
-sample at a time so that only the bad sample becomes a ``failed`` row.
+modulus and gradient). Rows whose trunks share a time step and bulk modulus are simulated in
+one ``simulate_batch`` call, each on its own trunk's stiffness and damping (a row's numbers
+do not depend on its batch); that is where the model is fast. A batch that raises is rerun
+trunk by trunk, then sample by sample, so that only the bad sample becomes a ``failed`` row.
 
 Time step: a trunk's own stable explicit step (``default_time_step``, computed at rest), never
 longer than the uniform 1e6 Pa baseline trunk's, the cap the diagnosis applies too
@@ -195,41 +196,62 @@ class ElephantAdapter(Adapter):
                         "youngs_modulus_segment_Pa": tuple(segment_moduli(regions, gradient))}
                 effects = tuple((n, sample[n]) for n in effect_columns(definition))
                 groups.setdefault((regions, gradient, effects), []).append(keys)
+        # Trunks with the same step and bulk modulus share one simulate_batch call (each row
+        # keeps its own stiffness and damping); the step of a row never depends on its batch.
+        batches: dict[tuple, list] = {}
         done = {}
-        for (regions, gradient, effects), rows in groups.items():
-            for keys, row in zip(rows, self._run_group(definition, regions, gradient, effects, rows)):
+        for key, rows in groups.items():
+            try:
+                prepared = _prepared(*key)
+                batch = (prepared.time_step(definition.task["record_hz"]), prepared.trunk.bulk_modulus_Pa)
+            except Exception as exc:  # noqa: BLE001 - a trunk that cannot be built fails its rows
+                done.update({(k["sample_id"], k["condition_id"]): failed_row(k, exc) for k in rows})
+                continue
+            batches.setdefault(batch, []).append((prepared, rows))
+        for members in batches.values():
+            rows = [keys for _, member_rows in members for keys in member_rows]
+            for keys, row in zip(rows, self._run_batch(definition, members)):
                 done[(keys["sample_id"], keys["condition_id"])] = row
         return [done[k] for k in sorted(done)]
 
-    def _run_group(self, definition, regions, gradient, effects, rows):
+    def _run_batch(self, definition, members: list) -> list[dict]:
+        """Rows of ``members`` ((prepared trunk, rows) pairs) in one call; if it raises, each
+        trunk alone, then each row alone, so that only the bad sample becomes a failed row."""
+        rows = [keys for _, member_rows in members for keys in member_rows]
         try:
-            outputs = self._simulate(definition, _prepared(regions, gradient, effects), rows)
+            outputs = self._simulate(definition, [p for p, member_rows in members for _ in member_rows],
+                                     rows)
         except Exception as exc:  # noqa: BLE001 - isolate the failing sample below
             if len(rows) == 1:
                 return [failed_row(rows[0], exc)]
-            return [r for keys in rows for r in self._run_group(definition, regions, gradient,
-                                                                 effects, [keys])]
+            if len(members) > 1:
+                return [r for m in members for r in self._run_batch(definition, [m])]
+            return [r for keys in rows for r in self._run_batch(definition, [(members[0][0], [keys])])]
         result = []
         for keys, out in zip(rows, outputs):
             result.append(failed_row(keys, out) if isinstance(out, Exception) else ok_row(keys, out))
         return result
 
-    def _simulate(self, definition, prepared: "_Prepared", rows) -> list:
+    def _simulate(self, definition, prepared: list, rows) -> list:
+        """One ``simulate_batch`` call: row b on the trunk of ``prepared[b]`` (all of one step)."""
         from datagen.elephant import kinematics
         from datagen.elephant.dynamics import simulate_batch
 
         task, outputs = definition.task, definition.outputs
-        trunk = prepared.trunk
+        trunks = [p.trunk for p in prepared]
+        trunk = trunks[0]
         programmes = np.stack([
             force_programme(*(r[name] for name in FORCE_LISTS), r["reach_duration_s"],
                             task["duration_s"]) for r in rows])
-        # The same tensions simulate_batch derives; its start is their first control's
-        # equilibrium, here taken from the trunk's cache instead of solved per call.
+        # The same tensions simulate_batch derives (the force map is the geometry's); its
+        # start is their first control's equilibrium, here from each trunk's cache.
         first = trunk.rod_tensions(programmes)[:, 0]
-        start = np.stack([prepared.equilibrium(tensions) for tensions in first])
-        trajectory = simulate_batch(trunk, programmes, task["duration_s"],
-                                    dt_s=prepared.time_step(task["record_hz"]),
+        start = np.stack([p.equilibrium(tensions) for p, tensions in zip(prepared, first)])
+        one_trunk = all(t is trunk for t in trunks)
+        trajectory = simulate_batch(trunk if one_trunk else trunks, programmes, task["duration_s"],
+                                    dt_s=prepared[0].time_step(task["record_hz"]),
                                     record_hz=task["record_hz"], initial_positions_m=start)
+        rest_lengths = prepared[0].rest_segment_lengths_m
         # One contiguous copy: a row of the recorded (time, node, xyz, batch) layout is a
         # strided view, one cache line per number, for every pass over it.
         positions = np.ascontiguousarray(trajectory.positions_m)  # (B, n_t, N, 3)
@@ -245,7 +267,7 @@ class ElephantAdapter(Adapter):
         kept = np.flatnonzero([r is None for r in results])
         if not kept.size:
             return results
-        stretch = kinematics.segment_lengths(centres[kept]) / prepared.rest_segment_lengths_m
+        stretch = kinematics.segment_lengths(centres[kept]) / rest_lengths
         for b, smin, smax in zip(kept, stretch.min(axis=(1, 2)), stretch.max(axis=(1, 2))):
             if smin < lo or smax > hi:
                 results[b] = SimulationUnstable(

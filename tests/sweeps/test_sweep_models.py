@@ -134,6 +134,60 @@ def test_elephant_batched_rows_equal_rows_run_alone(tmp_path):
         np.testing.assert_allclose(a["tip_x_m"], b["tip_x_m"], rtol=1e-9, atol=1e-12)
 
 
+GRADED = """
+[sweep]
+model = "elephant"
+n_samples = 3
+seed = 4
+[parameters.bend_force_base_N]
+dist = "uniform"
+lo = -500.0
+hi = 500.0
+[parameters.radial_force_N]
+dist = "uniform"
+lo = 0.0
+hi = 800.0
+[parameters.youngs_modulus_base_Pa]
+dist = "uniform"
+lo = 0.6e6
+hi = 1.4e6
+[parameters.stiffness_gradient]
+dist = "uniform"
+lo = 0.0
+hi = 0.8
+[parameters.reach_duration_s]
+dist = "fixed"
+value = 0.3
+[task]
+duration_s = 0.5
+"""
+
+
+def test_rows_of_different_trunks_batched_equal_rows_run_alone(tmp_path, monkeypatch):
+    # A sampled gradient gives every sample its own trunk; trunks of one step share a call
+    # (here two at the 1 ms cap; the stiffest, at its own 0.91 ms, runs alone).
+    import datagen.elephant.dynamics as dynamics
+
+    definition = load_definition(write(tmp_path, "g.toml", GRADED))
+    adapter = get_adapter("elephant")
+    task = shard_tasks(definition, adapter)[0]
+    calls, simulate = [], dynamics.simulate_batch
+
+    def counted(trunk, forces, *args, **kwargs):
+        calls.append(len(forces))
+        return simulate(trunk, forces, *args, **kwargs)
+
+    monkeypatch.setattr(dynamics, "simulate_batch", counted)
+    together = adapter.run_shard(definition, task.samples, task.conditions)
+    assert sorted(calls) == [1, 2]
+    alone = [adapter.run_shard(definition, [s], task.conditions)[0] for s in task.samples]
+    assert len({r["stiffness_gradient_applied"] for r in together}) == 3
+    for a, b in zip(together, alone):
+        assert a["status"] == b["status"] == "ok"
+        for name in ("tip_x_m", "tip_z_m", "curvature_signed_deg_per_m", "volume_m3"):
+            np.testing.assert_array_equal(a[name], b[name])
+
+
 def test_all_node_field_agrees_with_the_tip_series(tmp_path):
     text = ELEPHANT.format(bend="400.0") + "[outputs]\nall_nodes = true\n"
     db = run_sweep(write(tmp_path, "e.toml", text.replace('n_samples = 2', 'n_samples = 1')),
