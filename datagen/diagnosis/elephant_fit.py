@@ -58,6 +58,7 @@ class StrengthFit:
     strength: float
     strength_sd: float  # Gauss-Newton, numbers profiled out; inf when not identifiable
     programmes: ProgrammeFit
+    stopped_behind: bool = False  # the race ended its iterations (see fit_strengths)
 
 
 @dataclass(frozen=True)
@@ -136,15 +137,42 @@ def _lm_step(J, r, lam, extra=None):
     return [np.linalg.lstsq(A, rhs, rcond=1e-12)[0] for rhs in (J.T @ r, J.T @ extra)]
 
 
+# After a rejection, these dampings (times the rejected one) are probed in one batch: a
+# proposal costs one run per trial, a Jacobian ten, so probing four at once is cheap, and
+# in the narrow curved valleys of strong stiffness effects the step that succeeds is often
+# two orders of magnitude more damped than the one that failed (probing one damping per
+# iteration spent half of a 12-iteration budget climbing to it).
+PROBE_FACTORS = (4.0, 16.0, 64.0, 256.0)
+MAX_DAMPING = 1e4
+ACCEPT_FACTOR = 10.0  # an accepted step divides the damping by this
+
+
 def _after_step(accepted: bool, gain: float, lam: float, with_jacobian: bool, rtol: float):
     """Levenberg-Marquardt bookkeeping shared by both fits: (damping, next mode, finished).
 
-    Modes: "step" (propose and linearise there at once), "probe" (after a rejection, only
-    run the more damped proposal), "relinearise" (an accepted probe needs its Jacobian).
+    ``lam`` is the damping of the accepted proposal, or the largest one that was rejected.
+    Modes: "step" (propose and linearise there at once), "probe" (after a rejection, run
+    the proposals of every damping in ``PROBE_FACTORS`` and keep the best), "relinearise"
+    (an accepted probe needs its Jacobian).
     """
     if accepted:
-        return max(lam / 3.0, 1e-7), ("step" if with_jacobian else "relinearise"), gain < rtol
-    return lam * 4.0, "probe", lam * 4.0 > 1e4
+        return max(lam / ACCEPT_FACTOR, 1e-7), ("step" if with_jacobian else "relinearise"), gain < rtol
+    return lam, "probe", lam * PROBE_FACTORS[0] > MAX_DAMPING
+
+
+def _dampings(mode: str, lam: float) -> list[float]:
+    return [lam] if mode == "step" else [lam * f for f in PROBE_FACTORS]
+
+
+def best_start(trials: list[MeasuredTrial], trunks: list, starts: list[np.ndarray]) -> np.ndarray:
+    """Per row, whichever of the candidate start points (each (n_rows, 9)) fits best, all
+    run in one batch without Jacobians."""
+    n = len(trials)
+    points = np.concatenate([np.clip(s, SYNERGY_LOWER, SYNERGY_UPPER) for s in starts])
+    _, res, _, _ = linearise(trials * len(starts), trunks * len(starts), points, numbers_jacobian=False)
+    rss = np.array([_sq(r) for r in res]).reshape(len(starts), n)
+    pick = np.argmin(rss, axis=0)
+    return np.array([points[pick[k] * n + k] for k in range(n)])
 
 
 def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
@@ -153,8 +181,8 @@ def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
 
     One batch per iteration, in which each trial does one of three things: after an
     accepted step it proposes the next and linearises there at once (an accepted proposal
-    arrives with its Jacobian); after a rejected step it only probes the more damped
-    proposal (one run, not ten); after an accepted probe it linearises at its new point.
+    arrives with its Jacobian); after a rejected step it only probes more damped proposals
+    (one run each, not ten); after an accepted probe it linearises at its new point.
     A relative gain below ``rtol`` (1e-4 of a misfit of n sigma^2 is a chi^2 change of
     n / 1e4, far below any decision threshold) ends a trial's iterations.
     """
@@ -169,26 +197,37 @@ def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
         ks = [k for k in mode if k not in done or mode[k] == "relinearise"]
         if not ks:
             break
-        points = np.array([x[k] if mode[k] == "relinearise" else
-                           np.clip(x[k] + np.nan_to_num(_lm_step(jac[k], res[k], lam[k])),
-                                   SYNERGY_LOWER, SYNERGY_UPPER) for k in ks])
-        c, r, J, _ = linearise([trials[k] for k in ks], [trunks[k] for k in ks], points,
-                               numbers_jacobian=[mode[k] != "probe" for k in ks])
-        for i, k in enumerate(ks):
-            new = _sq(r[i])
+        rows = []  # (trial, damping or None, point)
+        for k in ks:
             if mode[k] == "relinearise":
-                centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], new
+                rows.append((k, None, x[k]))
+                continue
+            for lm in _dampings(mode[k], lam[k]):
+                step = np.nan_to_num(_lm_step(jac[k], res[k], lm))
+                rows.append((k, lm, np.clip(x[k] + step, SYNERGY_LOWER, SYNERGY_UPPER)))
+        c, r, J, _ = linearise([trials[k] for k, _, _ in rows], [trunks[k] for k, _, _ in rows],
+                               np.array([p for _, _, p in rows]),
+                               numbers_jacobian=[mode[k] != "probe" for k, _, _ in rows])
+        for k in ks:
+            mine = [i for i, row in enumerate(rows) if row[0] == k]
+            if mode[k] == "relinearise":
+                i = mine[0]
+                centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], _sq(r[i])
                 mode[k] = "step"
-            else:
-                accepted = new < rss[k]
-                gain = (rss[k] - new) / rss[k] if accepted else 0.0
-                if accepted:
-                    x[k], rss[k], centres[k], res[k] = points[i], new, c[i], r[i]
-                    if J[i] is not None:
-                        jac[k] = J[i]
-                lam[k], mode[k], finished = _after_step(accepted, gain, lam[k], J[i] is not None, rtol)
-                if finished:
-                    done.add(k)
+                continue
+            i = min(mine, key=lambda i: _sq(r[i]))
+            new = _sq(r[i])
+            accepted = new < rss[k]
+            gain = (rss[k] - new) / rss[k] if accepted else 0.0
+            with_jacobian = mode[k] != "probe"
+            if accepted:
+                x[k], rss[k], centres[k], res[k] = rows[i][2], new, c[i], r[i]
+                if with_jacobian:
+                    jac[k] = J[i]
+            used = rows[i][1] if accepted else max(rows[j][1] for j in mine)
+            lam[k], mode[k], finished = _after_step(accepted, gain, used, with_jacobian, rtol)
+            if finished:
+                done.add(k)
     stale = [k for k, m in mode.items() if m == "relinearise"]
     if stale:  # accepted probes still need their Jacobians
         c, r, J, _ = linearise([trials[k] for k in stale], [trunks[k] for k in stale], x[stale])
@@ -206,17 +245,54 @@ def strength_information(jac, theta_col) -> tuple[list, float]:
     return perps, float(sum(p @ p for p in perps))
 
 
+def _joint_proposal(lin, theta: float, numbers: np.ndarray, lam: float, allowed) -> tuple:
+    """The damped Gauss-Newton step of (strength, every trial's numbers) from ``lin`` =
+    (centres, residuals, Jacobians, strength columns): the strength's step from the Schur
+    complement, then each trial's numbers given it."""
+    _, res, jac, jt = lin
+    num = den = 0.0
+    pieces = []
+    for J, j, r in zip(jac, jt, res):
+        ab, ac = _lm_step(J, r, lam, extra=j)
+        num += j @ r - (J.T @ j) @ ab
+        den += j @ j - (J.T @ j) @ ac
+        pieces.append((ab, ac))
+    d = num / (den * (1.0 + lam)) if den > 0 and np.isfinite(num) else 0.0
+    new_theta = float(np.clip(theta + d, *allowed))
+    x = np.array([numbers[k] + np.nan_to_num(ab - ac * (new_theta - theta))
+                  for k, (ab, ac) in enumerate(pieces)])
+    return new_theta, np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)
+
+
+START_FRACTIONS = (1.0, 0.5, 0.25, 0.125)
+
+
 def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
                   base: ProgrammeFit, sigma_m: float, max_iter: int = 12,
-                  rtol: float = 1e-5) -> list[StrengthFit]:
+                  rtol: float = 1e-4, race_after: int | None = 4,
+                  race_margin_chi2: float = 25.0) -> list[StrengthFit]:
     """For each candidate, the joint least squares of its strength and every trial's numbers
     (arrowhead normal equations solved by the Schur complement on the strength, a
-    Levenberg-Marquardt damping per candidate), candidates side by side."""
+    Levenberg-Marquardt damping per candidate), candidates side by side.
+
+    Start: the given strength times each of ``START_FRACTIONS`` is run with the baseline's
+    numbers (one batch, no Jacobians) and the one with the least misfit is kept. Why: a
+    start past the optimum cost a strongly damped candidate many iterations, each at a
+    several-fold shorter explicit step; a start short of it costs a stiffness effect
+    little, since its first joint step covers most of the way.
+
+    A race: from iteration ``race_after`` on, a candidate that trails the leading one by
+    more than ``race_margin_chi2`` sigma^2 plus twice what it would gain in the remaining
+    iterations at its pace over the last three stops iterating, and is reported where it
+    stopped (``stopped_behind``). Levenberg-Marquardt gains shrink as a fit converges, so
+    the projection is generous; a candidate still gaining fast, such as one recovering
+    from a poor start, is not stopped. Why: the strongly damped candidate's explicit step
+    is several-fold shorter, so finishing its refit far behind was the costliest part of
+    a diagnosis and decided nothing. ``race_after=None`` iterates every candidate to the end.
+    """
     n, m = len(trials), len(problems)
-    thetas = [float(np.clip(s, *pb.allowed)) for pb, s in zip(problems, starts)]
     xs = [base.numbers.copy() for _ in problems]
     lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
-    rss = [np.inf] * m
 
     def linearise_at(qs, thetas_q, xs_q, full=None):
         """Rows of candidates ``qs`` at (theta, numbers); ``full[i]`` false: the point only."""
@@ -229,59 +305,67 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
         return [(c[i * n:(i + 1) * n], r[i * n:(i + 1) * n], J[i * n:(i + 1) * n], jt[i * n:(i + 1) * n])
                 for i in range(len(qs))]
 
-    # Start where the model runs: a start strength whose runs go unstable is halved.
-    for _ in range(6):
-        qs = [q for q in range(m) if not np.isfinite(rss[q])]
-        if not qs:
-            break
-        for q, found in zip(qs, linearise_at(qs, [thetas[q] for q in qs], [xs[q] for q in qs])):
-            lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
-            if not np.isfinite(rss[q]):
-                thetas[q] *= 0.5
+    tries = [(q, float(np.clip(s * f, *problems[q].allowed)))
+             for q, s in enumerate(starts) for f in START_FRACTIONS]
+    trial_fits = linearise_at([q for q, _ in tries], [th for _, th in tries], [base.numbers] * len(tries),
+                              [False] * len(tries))
+    thetas = []
+    for q in range(m):
+        scored = [(sum(_sq(v) for v in f[1]), th) for (p, th), f in zip(tries, trial_fits) if p == q]
+        thetas.append(min(scored)[1] if np.isfinite(min(scored)[0]) else 0.0)
+    rss = [np.inf] * m
+    for q, found in enumerate(linearise_at(list(range(m)), thetas, xs)):
+        lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
     lam = [1e-3] * m
     # As in fit_programmes: after an accepted step, propose and linearise at once; after a
-    # rejection only probe (n runs, not 11 n); after an accepted probe, relinearise.
+    # rejection only probe (n runs per damping, not 11 n); after an accepted probe, relinearise.
     mode = {q: "step" for q in range(m) if np.isfinite(rss[q])}
     done: set = set()
-    for _ in range(max_iter):
+    behind: set = set()
+    history = [[v] for v in rss]
+    for iteration in range(max_iter):
+        if race_after is not None and iteration >= race_after:
+            lead = int(np.argmin(rss))
+            for q in mode:
+                pace = (history[q][-4] - rss[q]) / 3.0
+                catch_up = 2.0 * max(pace, 0.0) * (max_iter - iteration)
+                if (q not in done and mode[q] != "relinearise"
+                        and rss[q] - catch_up > rss[lead] + race_margin_chi2 * sigma_m**2):
+                    done.add(q)
+                    behind.add(q)
         qs = [q for q in mode if q not in done or mode[q] == "relinearise"]
         if not qs:
             break
-        proposals = []
+        rows = []  # (candidate, damping or None, strength, numbers)
         for q in qs:
             if mode[q] == "relinearise":
-                proposals.append((thetas[q], xs[q]))
+                rows.append((q, None, thetas[q], xs[q]))
                 continue
-            _, res, jac, jt = lin[q]
-            num = den = 0.0
-            pieces = []
-            for J, j, r in zip(jac, jt, res):
-                ab, ac = _lm_step(J, r, lam[q], extra=j)
-                num += j @ r - (J.T @ j) @ ab
-                den += j @ j - (J.T @ j) @ ac
-                pieces.append((ab, ac))
-            d = num / (den * (1.0 + lam[q])) if den > 0 and np.isfinite(num) else 0.0
-            theta = float(np.clip(thetas[q] + d, *problems[q].allowed))
-            x = np.array([xs[q][k] + np.nan_to_num(ab - ac * (theta - thetas[q]))
-                          for k, (ab, ac) in enumerate(pieces)])
-            proposals.append((theta, np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)))
-        found = linearise_at(qs, [p[0] for p in proposals], [p[1] for p in proposals],
-                             [mode[q] != "probe" for q in qs])
-        for q, (theta, x), f in zip(qs, proposals, found):
-            new = sum(_sq(v) for v in f[1])
+            for lm in _dampings(mode[q], lam[q]):
+                rows.append((q, lm, *_joint_proposal(lin[q], thetas[q], xs[q], lm, problems[q].allowed)))
+        found = linearise_at([row[0] for row in rows], [row[2] for row in rows], [row[3] for row in rows],
+                             [mode[row[0]] != "probe" for row in rows])
+        for q in qs:
+            mine = [i for i, row in enumerate(rows) if row[0] == q]
             if mode[q] == "relinearise":
-                lin[q], rss[q], mode[q] = f, new, "step"
-            else:
-                accepted = new < rss[q]
-                gain = (rss[q] - new) / rss[q] if accepted else 0.0
-                with_jacobian = mode[q] != "probe"
-                if accepted:
-                    thetas[q], xs[q], rss[q] = theta, x, new
-                    if with_jacobian:
-                        lin[q] = f
-                lam[q], mode[q], finished = _after_step(accepted, gain, lam[q], with_jacobian, rtol)
-                if finished:
-                    done.add(q)
+                f = found[mine[0]]
+                lin[q], rss[q], mode[q] = f, sum(_sq(v) for v in f[1]), "step"
+                continue
+            i = min(mine, key=lambda i: sum(_sq(v) for v in found[i][1]))
+            new = sum(_sq(v) for v in found[i][1])
+            accepted = new < rss[q]
+            gain = (rss[q] - new) / rss[q] if accepted else 0.0
+            with_jacobian = mode[q] != "probe"
+            if accepted:
+                thetas[q], xs[q], rss[q] = rows[i][2], rows[i][3], new
+                if with_jacobian:
+                    lin[q] = found[i]
+            used = rows[i][1] if accepted else max(rows[j][1] for j in mine)
+            lam[q], mode[q], finished = _after_step(accepted, gain, used, with_jacobian, rtol)
+            if finished:
+                done.add(q)
+        for q in range(m):
+            history[q].append(rss[q])
     stale = [q for q, md in mode.items() if md == "relinearise"]
     if stale:  # accepted probes still need their Jacobians (the interval is computed there)
         for q, f in zip(stale, linearise_at(stale, [thetas[q] for q in stale], [xs[q] for q in stale])):
@@ -292,5 +376,5 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
         _, info = strength_information(jac, jt)
         sd = sigma_m / np.sqrt(info) if info > 0 else np.inf
         fit = ProgrammeFit(xs[q], np.array([_sq(r) for r in res]), res, jac, centres)
-        out.append(StrengthFit(thetas[q], float(sd), fit))
+        out.append(StrengthFit(thetas[q], float(sd), fit, stopped_behind=q in behind))
     return out

@@ -34,7 +34,7 @@ import numpy as np
 from tqdm import tqdm
 
 from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
-from datagen.diagnosis.elephant_fit import (EffectProblem, fit_programmes, fit_strengths,
+from datagen.diagnosis.elephant_fit import (EffectProblem, best_start, fit_programmes, fit_strengths,
                                             linearise, strength_information)
 from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches, simulate_centres
 from datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
@@ -85,8 +85,10 @@ def split(trials) -> tuple[list[int], list[int]]:
     return [k for k in range(len(trials)) if k not in held], held
 
 
-def grid_start(trials: list[MeasuredTrial], trunk: ElephantTrunk) -> np.ndarray:
-    """Class start values with the bending bump placed by a coarse grid (one batch)."""
+def grid_start(trials: list[MeasuredTrial], trunk) -> np.ndarray:
+    """Class start values with the bending bump placed by a coarse grid (one batch), under
+    one trunk or one trunk per trial."""
+    trunks = list(trunk) if isinstance(trunk, (list, tuple)) else [trunk] * len(trials)
     rows, owners = [], []
     for k, tr in enumerate(trials):
         base = START.get(tr.movement_class, START["BE"]).as_array()
@@ -96,7 +98,7 @@ def grid_start(trials: list[MeasuredTrial], trunk: ElephantTrunk) -> np.ndarray:
                 p[3], p[4] = c, w
                 rows.append(p)
                 owners.append(k)
-    sim = simulate_centres([trunk] * len(rows), np.array(rows),
+    sim = simulate_centres([trunks[k] for k in owners], np.array(rows),
                            np.array([trials[k].duration_s for k in owners]))
     best = {}
     for p, k, c in zip(rows, owners, sim):
@@ -104,6 +106,19 @@ def grid_start(trials: list[MeasuredTrial], trunk: ElephantTrunk) -> np.ndarray:
         if k not in best or rss < best[k][0]:
             best[k] = (rss, p)
     return np.array([best[k][1] for k in range(len(trials))])
+
+
+def transferred_start(trials, fit_k, held_k, base_numbers, refit_numbers) -> np.ndarray:
+    """Held-out start numbers under a candidate: each held-out trial's baseline numbers plus
+    the mean change (candidate refit minus baseline) over the fitting trials of its
+    movement class, or over all fitting trials when none shares its class."""
+    change = refit_numbers - base_numbers[fit_k]
+    classes = np.array([trials[k].movement_class for k in fit_k])
+    out = []
+    for h in held_k:
+        same = classes == trials[h].movement_class
+        out.append(base_numbers[h] + (change[same] if same.any() else change).mean(axis=0))
+    return np.array(out)
 
 
 def localise(trials, ks, fit, sigma) -> dict:
@@ -212,13 +227,24 @@ def _run(trials, add, progress) -> dict:
     starts = [0.5 * screens[n][1] if screens[n][1] > 0 else 0.5 * classes[n].typical for n in names]
     refit_list = fit_strengths(fit_trials, [problems[n] for n in names], starts, base_fit, sigma)
     # Held out: each candidate's strength fixed, the held-out programmes refitted; the
-    # baseline's held-out programmes are refitted alongside, from the same start and with
-    # the same iterations, so that no candidate wins by merely getting more of them.
+    # baseline's held-out programmes are refitted alongside, with the same iterations, so
+    # that no candidate wins by merely getting more of them. A candidate's held-out fit
+    # starts from the best of three points, as the baseline's started from the best of its
+    # grid: the baseline's held-out numbers, those numbers moved by the mean change the
+    # candidate's refit made to the fitting trials of the same movement class, and the grid
+    # start under the candidate's trunk. Why: a strong stiffness effect can need programmes
+    # far from the baseline's; started from the baseline's numbers only, a planted gradient
+    # of 0.5, refitted at 0.495, left one held-out trial at chi^2 1.30 per sample against
+    # 0.98 from its grid start, and the right effect was rejected.
     nh = len(held_k)
-    held_all = fit_programmes(held_trials * (len(names) + 1),
-                              [base_trunk] * nh + [trunk_with(n, r.strength) for n, r in zip(names, refit_list)
-                                                   for _ in held_k],
-                              np.tile(base_held.numbers, (len(names) + 1, 1)))
+    cand_trunks = [trunk_with(n, r.strength) for n, r in zip(names, refit_list) for _ in held_k]
+    moved = np.concatenate([transferred_start(trials, fit_k, held_k, base.numbers, r.programmes.numbers)
+                            for r in refit_list])
+    cand_start = best_start(held_trials * len(names), cand_trunks,
+                            [np.tile(base_held.numbers, (len(names), 1)), moved,
+                             grid_start(held_trials * len(names), cand_trunks)])
+    held_all = fit_programmes(held_trials * (len(names) + 1), [base_trunk] * nh + cand_trunks,
+                              np.vstack([base_held.numbers, cand_start]))
     base_held = held_all.subset(list(range(nh)))
     held_list = [held_all.subset(list(range((q + 1) * nh, (q + 2) * nh))) for q in range(len(names))]
     base_held_err = _errors(trials, held_k, base_held, sigma, n_free * nh)
@@ -255,6 +281,7 @@ def _run(trials, add, progress) -> dict:
             "heldout_excess_explained": decision.excess_explained,
             "heldout_chi2_drop": decision.heldout_chi2_drop,
             "accepted": decision.accepted, "rejected_because": list(decision.reasons),
+            "refit_stopped_behind": refit.stopped_behind,
         })
     # Accepted candidates first (the held-out decision), then by how much of the fitting
     # trials' misfit the refit removes: with only a few held-out reaches, the fitting
