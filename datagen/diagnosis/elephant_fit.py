@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres, time_step
-from datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER
+from datagen.elephant.dynamics import CONTROL_HZ
+from datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER, Synergy, synergy_programme
 
 # Finite-difference step of each number, in its own units (kPa or arc fraction).
 FD_STEP = np.array([1.0, 0.5, 1.0, 0.004, 0.004, 1.0, 0.5, 1.0, 0.004])
@@ -88,9 +89,14 @@ def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
     """One batch: for each row k (trial ``trials[k]`` under ``trunks[k]`` at ``numbers[k]``)
     the centres, the residual, the 9-column Jacobian (``None`` where ``numbers_jacobian``,
     one flag or one per row, is false) and, when ``shifted`` gives ``(trunk, step)`` per
-    row, the column d centres / d strength. Returns four lists."""
+    row, the column d centres / d strength. Returns four lists.
+
+    A number whose step leaves the force programme unchanged (the inactive branch of the
+    longitudinal target's max, for example) gets an exact zero column without a run: the
+    same programme on the same trunk and step gives the same motion."""
     rows, trunk_rows, steps, owners = [], [], [], []
     flags = np.broadcast_to(np.asarray(numbers_jacobian, dtype=bool), (len(trunks),))
+    n_ctrl = int(round(max(trials[k].duration_s for k in range(len(trunks))) * CONTROL_HZ))
     for k, (tr, x) in enumerate(zip(trunks, numbers)):
         shift = None if shifted is None else shifted[k]
         dt = time_step(tr) if shift is None else min(time_step(tr), time_step(shift[0]))
@@ -98,10 +104,13 @@ def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
         trunk_rows.append(tr)
         steps.append(dt)
         owners.append((k, -1, 0.0))
+        programme = synergy_programme(Synergy.from_array(x), tr, trials[k].duration_s, n_ctrl) if flags[k] else None
         for j in range(x.size if flags[k] else 0):
             p = x.copy()
             h = FD_STEP[j] if p[j] + FD_STEP[j] <= SYNERGY_UPPER[j] else -FD_STEP[j]
             p[j] += h
+            if np.array_equal(synergy_programme(Synergy.from_array(p), tr, trials[k].duration_s, n_ctrl), programme):
+                continue  # its column stays exactly zero
             rows.append(p)
             trunk_rows.append(tr)
             steps.append(dt)
@@ -145,17 +154,21 @@ def _lm_step(J, r, lam, extra=None):
 PROBE_FACTORS = (4.0, 16.0, 64.0, 256.0)
 MAX_DAMPING = 1e4
 ACCEPT_FACTOR = 10.0  # an accepted step divides the damping by this
+RACE_PACE_FACTOR = 4.0  # see fit_strengths
 
 
 def _after_step(accepted: bool, gain: float, lam: float, with_jacobian: bool, rtol: float):
     """Levenberg-Marquardt bookkeeping shared by both fits: (damping, next mode, finished).
 
-    ``lam`` is the damping of the accepted proposal, or the largest one that was rejected.
+    ``lam`` is the damping of the accepted proposal, or the largest one that was rejected;
+    an accepted step divides it by ``ACCEPT_FACTOR``.
     Modes: "step" (propose and linearise there at once), "probe" (after a rejection, run
     the proposals of every damping in ``PROBE_FACTORS`` and keep the best), "relinearise"
     (an accepted probe needs its Jacobian).
     """
     if accepted:
+        # (Keeping an accepted probe's damping for the next step, to spare step-probe-
+        # relinearise cycles, left a planted gradient crawling up its valley, 0.42 for 0.5.)
         return max(lam / ACCEPT_FACTOR, 1e-7), ("step" if with_jacobian else "relinearise"), gain < rtol
     return lam, "probe", lam * PROBE_FACTORS[0] > MAX_DAMPING
 
@@ -264,9 +277,6 @@ def _joint_proposal(lin, theta: float, numbers: np.ndarray, lam: float, allowed)
     return new_theta, np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)
 
 
-START_FRACTIONS = (1.0, 0.5, 0.25, 0.125)
-
-
 def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
                   base: ProgrammeFit, sigma_m: float, max_iter: int = 12,
                   rtol: float = 1e-4, race_after: int | None = 4,
@@ -275,18 +285,16 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
     (arrowhead normal equations solved by the Schur complement on the strength, a
     Levenberg-Marquardt damping per candidate), candidates side by side.
 
-    Start: the given strength times each of ``START_FRACTIONS`` is run with the baseline's
-    numbers (one batch, no Jacobians) and the one with the least misfit is kept. Why: a
-    start past the optimum cost a strongly damped candidate many iterations, each at a
-    several-fold shorter explicit step; a start short of it costs a stiffness effect
-    little, since its first joint step covers most of the way.
+    Start: the given strength, halved while its runs go unstable.
 
     A race: from iteration ``race_after`` on, a candidate that trails the leading one by
-    more than ``race_margin_chi2`` sigma^2 plus twice what it would gain in the remaining
-    iterations at its pace over the last three stops iterating, and is reported where it
-    stopped (``stopped_behind``). Levenberg-Marquardt gains shrink as a fit converges, so
-    the projection is generous; a candidate still gaining fast, such as one recovering
-    from a poor start, is not stopped. Why: the strongly damped candidate's explicit step
+    more than ``race_margin_chi2`` sigma^2 plus ``RACE_PACE_FACTOR`` times what it would
+    gain in the remaining iterations at its pace over the last three stops iterating, and
+    is reported where it stopped (``stopped_behind``). Levenberg-Marquardt gains shrink as
+    a fit converges, so the projection is generous; a candidate still gaining steadily, or
+    recovering from a poor start, is not stopped (with a factor of 2, a planted gradient
+    crawling up its valley at 100 sigma^2 per iteration was stopped 1000 behind a rival it
+    would have overtaken). Why: the strongly damped candidate's explicit step
     is several-fold shorter, so finishing its refit far behind was the costliest part of
     a diagnosis and decided nothing. ``race_after=None`` iterates every candidate to the end.
     """
@@ -305,17 +313,17 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
         return [(c[i * n:(i + 1) * n], r[i * n:(i + 1) * n], J[i * n:(i + 1) * n], jt[i * n:(i + 1) * n])
                 for i in range(len(qs))]
 
-    tries = [(q, float(np.clip(s * f, *problems[q].allowed)))
-             for q, s in enumerate(starts) for f in START_FRACTIONS]
-    trial_fits = linearise_at([q for q, _ in tries], [th for _, th in tries], [base.numbers] * len(tries),
-                              [False] * len(tries))
-    thetas = []
-    for q in range(m):
-        scored = [(sum(_sq(v) for v in f[1]), th) for (p, th), f in zip(tries, trial_fits) if p == q]
-        thetas.append(min(scored)[1] if np.isfinite(min(scored)[0]) else 0.0)
+    # Start where the model runs: a start strength whose runs go unstable is halved.
+    thetas = [float(np.clip(s, *pb.allowed)) for pb, s in zip(problems, starts)]
     rss = [np.inf] * m
-    for q, found in enumerate(linearise_at(list(range(m)), thetas, xs)):
-        lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
+    for _ in range(6):
+        qs = [q for q in range(m) if not np.isfinite(rss[q])]
+        if not qs:
+            break
+        for q, found in zip(qs, linearise_at(qs, [thetas[q] for q in qs], [xs[q] for q in qs])):
+            lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
+            if not np.isfinite(rss[q]):
+                thetas[q] *= 0.5
     lam = [1e-3] * m
     # As in fit_programmes: after an accepted step, propose and linearise at once; after a
     # rejection only probe (n runs per damping, not 11 n); after an accepted probe, relinearise.
@@ -328,7 +336,7 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
             lead = int(np.argmin(rss))
             for q in mode:
                 pace = (history[q][-4] - rss[q]) / 3.0
-                catch_up = 2.0 * max(pace, 0.0) * (max_iter - iteration)
+                catch_up = RACE_PACE_FACTOR * max(pace, 0.0) * (max_iter - iteration)
                 if (q not in done and mode[q] != "relinearise"
                         and rss[q] - catch_up > rss[lead] + race_margin_chi2 * sigma_m**2):
                     done.add(q)

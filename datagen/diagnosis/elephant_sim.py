@@ -36,6 +36,7 @@ class MeasuredTrial:
         return float(self.t_s[-1])
 
 
+MIN_ROWS_PER_PART = 4  # a group is split over the workers when each part gets this many rows
 RUNS = {"reaches": 0}  # reaches simulated so far in this process (for reports and benches)
 _POOL: dict = {"executor": None, "workers": 1}
 
@@ -82,11 +83,15 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
     # shares a batch with a trunk of another bulk modulus.
     bulk = np.array([t.bulk_modulus_Pa for t in trunks])
     jobs = []
+    workers = _POOL["workers"]
     for dt, kappa in sorted(set(zip(steps.tolist(), bulk.tolist()))):
         rows = np.flatnonzero((steps == dt) & (bulk == kappa))
-        parts = np.array_split(rows, _POOL["workers"]) if rows.size >= 8 * _POOL["workers"] else [rows]
+        parts = np.array_split(rows, workers) if rows.size >= MIN_ROWS_PER_PART * workers else [rows]
         for part in parts:
             jobs.append((part, ([trunks[i] for i in part], programmes[part], n_ctrl / CONTROL_HZ, dt)))
+    # Longest first (rows times steps): the pool runs jobs in order, and a strongly damped
+    # group at a several-fold shorter step left last would run alone on one worker.
+    jobs.sort(key=lambda job: -job[0].size / job[1][3])
     if _POOL["executor"] is not None and len(jobs) > 1:
         futures = [(part, _POOL["executor"].submit(_run_group, *args)) for part, args in jobs]
         for part, future in futures:
