@@ -16,10 +16,13 @@ fitted to that trial: the nine numbers of the reaching synergy
 2. **Screen.** The LM score test of each candidate's strength with the programmes profiled
    out: the strength's sensitivity column, made orthogonal to the programmes' columns.
 3. **Refit** each candidate: one strength shared by the fitting trials, jointly with their
-   programmes (Gauss-Newton standard deviation for the 95 % interval).
+   programmes (Gauss-Newton standard deviation for the 95 % interval); a candidate that
+   cannot catch up with the leader stops early and is flagged ``refit_stopped_behind``.
 4. **Decide on held-out trials**: their programmes are refitted with the strength fixed at
-   the value the fitting trials gave, and :func:`datagen.diagnosis.decide.decide` judges the
-   held-out misfit (the same rule as for the human model).
+   the value the fitting trials gave (started from the best of the baseline's numbers,
+   those numbers moved as the candidate moved the fitting trials', and the bump grid), and
+   :func:`datagen.diagnosis.decide.decide` judges the held-out misfit (the same rule as for
+   the human model).
 
 Why held-out programmes are refitted: a programme belongs to one reach, so no fitted
 programme can carry over; what carries over, and is tested, is the trunk's physics.

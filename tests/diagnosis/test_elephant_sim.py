@@ -23,3 +23,46 @@ def test_a_row_is_the_same_alone_and_in_a_mixed_batch():
     # The effects do change the motion (the check above is not vacuous).
     baseline = simulate_centres([trunks[0]], numbers[1:2], durations[1:2])[0]
     assert np.abs(mixed[1][: baseline.shape[0]] - baseline).max() > 1e-4
+
+
+def test_numbers_that_leave_the_programme_unchanged_get_zero_columns_without_runs():
+    """A bend-class reach's longitudinal target is its floor, so the relaxed stress is
+    inactive: its column must be exactly zero and cost no run, while every other column is
+    the plain finite difference of two simulations."""
+    from datagen.diagnosis import elephant_sim
+    from datagen.diagnosis.elephant_fit import FD_STEP, linearise
+    from datagen.diagnosis.elephant_sim import MeasuredTrial
+
+    trunk = trunk_with(None, 0.0)
+    x = START["B"].as_array()
+    t = np.arange(31) / 100.0
+    centre = simulate_centres([trunk], x[None], np.array([0.3]))[0]
+    trial = MeasuredTrial("T", "B", t, centre)
+    before = elephant_sim.RUNS["reaches"]
+    _, residual, jac, _ = linearise([trial], [trunk], x[None])
+    relaxed = 6
+    assert np.all(jac[0][:, relaxed] == 0.0)
+    assert elephant_sim.RUNS["reaches"] - before == 1 + (x.size - 1)  # the point and 8 differences
+    assert np.allclose(residual[0], 0.0, atol=1e-12)
+    for j in (2, 3):  # bend and centre: plain differences of two runs
+        p = x.copy()
+        p[j] += FD_STEP[j]
+        moved = simulate_centres([trunk], p[None], np.array([0.3]))[0]
+        np.testing.assert_allclose(jac[0][:, j], ((moved - centre) / FD_STEP[j]).ravel(), rtol=0, atol=1e-9)
+        assert np.abs(jac[0][:, j]).max() > 0
+
+
+def test_held_out_starts_move_by_the_mean_change_of_the_same_class():
+    from datagen.diagnosis.elephant_loop import transferred_start
+    from datagen.diagnosis.elephant_sim import MeasuredTrial
+
+    def trial(cls):
+        return MeasuredTrial("T", cls, np.zeros(2), np.zeros((2, 10, 3)))
+
+    trials = [trial("B"), trial("BE"), trial("B"), trial("BE"), trial("none")]
+    base = np.arange(5 * 9, dtype=float).reshape(5, 9)
+    fit_k, held_k = [0, 1, 2], [3, 4]
+    refit = base[fit_k] + np.array([[1.0] * 9, [10.0] * 9, [3.0] * 9])
+    out = transferred_start(trials, fit_k, held_k, base, refit)
+    np.testing.assert_allclose(out[0], base[3] + 10.0)  # the one BE fitting trial
+    np.testing.assert_allclose(out[1], base[4] + 14.0 / 3.0)  # no "none" trial: all of them
