@@ -160,10 +160,11 @@ def simulate_batch(
     active = ctrl_T[0]
     acc = accelerations(x, v, active)
     half = 0.5 * dt
+    kick = np.empty_like(v)  # reused: the loop allocates nothing per step but the kernel's output
     for step in tqdm(range(1, n_steps + 1), disable=not progress, desc="rod dynamics",
                      mininterval=0.5, leave=False):
-        v += half * acc
-        x += dt * v
+        v += np.multiply(acc, half, out=kick)
+        x += np.multiply(v, dt, out=kick)
         # The closing half-kick uses the control of the interval just integrated; at a
         # control switch the opening half-kick of the next step gets a fresh evaluation
         # with the new control (otherwise each switch costs an O(dt) impulse error).
@@ -172,7 +173,7 @@ def simulate_batch(
         # an extrapolated full-step velocity would be more accurate but shrinks the stable
         # step of the stiff, damped radial rods well below the bound used here.
         acc = accelerations(x, v, active)
-        v += half * acc
+        v += np.multiply(acc, half, out=kick)
         next_ctrl = min(step // steps_per_control, n_ctrl - 1)
         if step % steps_per_control == 0 and next_ctrl != (step - 1) // steps_per_control:
             acc = accelerations(x, v, ctrl_T[next_ctrl])
