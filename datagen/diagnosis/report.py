@@ -152,7 +152,8 @@ def render_markdown(report: dict) -> str:
     ]
     for r in report["ranking"]:
         lines.append(
-            f"| {r['effect']} | {_fmt(r['score'], '.3f')} | {_fmt(r['screen_score_nR2'], '.3g')} "
+            f"| {r['effect']}{' (refit stopped behind the leader)' if r.get('refit_stopped_behind') else ''} "
+            f"| {_fmt(r['score'], '.3f')} | {_fmt(r['screen_score_nR2'], '.3g')} "
             f"| {_fmt(r['strength'])} | [{_fmt(r['ci95'][0], '.3g')}, {_fmt(r['ci95'][1], '.3g')}] "
             f"| {_fmt(r['heldout_error'])} | {_fmt(r.get('heldout_excess_explained'), '.2f')} "
             f"| {_fmt(r['delta_aicc'], '.1f')} | "
