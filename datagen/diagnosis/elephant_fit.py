@@ -177,6 +177,17 @@ def _dampings(mode: str, lam: float) -> list[float]:
     return [lam] if mode == "step" else [lam * f for f in PROBE_FACTORS]
 
 
+def _judge(mine: list[int], misfits: list[float], dampings: list, current: float):
+    """Of one unit's proposals (row indices ``mine`` into ``misfits`` and ``dampings``), the
+    best: (row, its misfit, accepted, relative gain, the damping to book)."""
+    i = min(mine, key=lambda j: misfits[j])
+    new = misfits[i]
+    accepted = new < current
+    gain = (current - new) / current if accepted else 0.0
+    used = dampings[i] if accepted else max(dampings[j] for j in mine)
+    return i, new, accepted, gain, used
+
+
 def best_start(trials: list[MeasuredTrial], trunks: list, starts: list[np.ndarray]) -> np.ndarray:
     """Per row, whichever of the candidate start points (each (n_rows, 9)) fits best, all
     run in one batch without Jacobians."""
@@ -221,23 +232,20 @@ def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
         c, r, J, _ = linearise([trials[k] for k, _, _ in rows], [trunks[k] for k, _, _ in rows],
                                np.array([p for _, _, p in rows]),
                                numbers_jacobian=[mode[k] != "probe" for k, _, _ in rows])
+        misfits, dampings = [_sq(v) for v in r], [row[1] for row in rows]
         for k in ks:
             mine = [i for i, row in enumerate(rows) if row[0] == k]
             if mode[k] == "relinearise":
                 i = mine[0]
-                centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], _sq(r[i])
+                centres[k], res[k], jac[k], rss[k] = c[i], r[i], J[i], misfits[i]
                 mode[k] = "step"
                 continue
-            i = min(mine, key=lambda i: _sq(r[i]))
-            new = _sq(r[i])
-            accepted = new < rss[k]
-            gain = (rss[k] - new) / rss[k] if accepted else 0.0
+            i, new, accepted, gain, used = _judge(mine, misfits, dampings, rss[k])
             with_jacobian = mode[k] != "probe"
             if accepted:
                 x[k], rss[k], centres[k], res[k] = rows[i][2], new, c[i], r[i]
                 if with_jacobian:
                     jac[k] = J[i]
-            used = rows[i][1] if accepted else max(rows[j][1] for j in mine)
             lam[k], mode[k], finished = _after_step(accepted, gain, used, with_jacobian, rtol)
             if finished:
                 done.add(k)
@@ -353,22 +361,18 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
                 rows.append((q, lm, *_joint_proposal(lin[q], thetas[q], xs[q], lm, problems[q].allowed)))
         found = linearise_at([row[0] for row in rows], [row[2] for row in rows], [row[3] for row in rows],
                              [mode[row[0]] != "probe" for row in rows])
+        misfits, dampings = [sum(_sq(v) for v in f[1]) for f in found], [row[1] for row in rows]
         for q in qs:
             mine = [i for i, row in enumerate(rows) if row[0] == q]
             if mode[q] == "relinearise":
-                f = found[mine[0]]
-                lin[q], rss[q], mode[q] = f, sum(_sq(v) for v in f[1]), "step"
+                lin[q], rss[q], mode[q] = found[mine[0]], misfits[mine[0]], "step"
                 continue
-            i = min(mine, key=lambda i: sum(_sq(v) for v in found[i][1]))
-            new = sum(_sq(v) for v in found[i][1])
-            accepted = new < rss[q]
-            gain = (rss[q] - new) / rss[q] if accepted else 0.0
+            i, new, accepted, gain, used = _judge(mine, misfits, dampings, rss[q])
             with_jacobian = mode[q] != "probe"
             if accepted:
                 thetas[q], xs[q], rss[q] = rows[i][2], rows[i][3], new
                 if with_jacobian:
                     lin[q] = found[i]
-            used = rows[i][1] if accepted else max(rows[j][1] for j in mine)
             lam[q], mode[q], finished = _after_step(accepted, gain, used, with_jacobian, rtol)
             if finished:
                 done.add(q)
