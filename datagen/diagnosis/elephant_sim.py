@@ -14,14 +14,12 @@ import weakref
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 from datagen.diagnosis.threads import single_thread_blas
-from datagen.elephant.dynamics import CONTROL_HZ, default_time_step, simulate_batch
+from datagen.elephant.dynamics import CONTROL_HZ, capped_time_step, simulate_batch
 from datagen.elephant.synergy import Synergy, synergy_programme
-from datagen.elephant.trunk import ElephantTrunk
 
 
 @dataclass(frozen=True)
@@ -103,20 +101,11 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
 
 
 def time_step(trunk) -> float:
-    """The trunk's stable explicit step, never longer than the baseline trunk's (cached).
-
-    Why the cap: the step bound is computed at rest, and active tension adds geometric
-    stiffness that does not soften with E; a softened trunk (a gradient, anisotropy) would
-    get a longer step that its tensed reaches do not tolerate.
-    """
+    """The trunk's stable explicit step, capped at the uniform trunk's
+    (:func:`datagen.elephant.dynamics.capped_time_step`), cached per trunk object."""
     if trunk not in _STEPS:
-        _STEPS[trunk] = min(default_time_step(trunk), _baseline_step())
+        _STEPS[trunk] = capped_time_step(trunk)
     return _STEPS[trunk]
-
-
-@lru_cache(maxsize=1)
-def _baseline_step() -> float:
-    return default_time_step(ElephantTrunk())
 
 
 # Per trunk object; an entry goes when its trunk does (a scan over strengths makes many).

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
@@ -58,6 +59,24 @@ def default_time_step(trunk: ElephantTrunk, record_hz: float = 100.0,
     bound = stable_time_step(trunk.rod_system, trunk.rest_positions_m)
     period = 1.0 / math.lcm(int(round(record_hz)), int(round(control_hz)))
     return period / math.ceil(period / bound)
+
+
+def capped_time_step(trunk: ElephantTrunk, record_hz: float = 100.0,
+                     control_hz: float = CONTROL_HZ) -> float:
+    """:func:`default_time_step`, never longer than the uniform 1e6 Pa trunk's.
+
+    Why the cap: the bound is computed at rest, and active tension adds geometric stiffness
+    T / l that does not soften with E; a softened trunk (a gradient, softer regions,
+    anisotropy) would get a longer step that its tensed reaches do not tolerate (on
+    ``sweeps/elephant_gradients.toml`` every row that went unstable at its own 2-2.5 ms step
+    runs at the 1 ms cap). The sweeps and the diagnosis both use it.
+    """
+    return min(default_time_step(trunk, record_hz, control_hz), _uniform_step(record_hz, control_hz))
+
+
+@lru_cache(maxsize=None)
+def _uniform_step(record_hz: float, control_hz: float) -> float:
+    return default_time_step(ElephantTrunk(), record_hz, control_hz)
 
 
 def _equilibria(trunks: list, first_tensions: np.ndarray) -> np.ndarray:

@@ -8,12 +8,8 @@ one ``simulate_batch`` call, each on its own trunk's stiffness and damping (a ro
 do not depend on its batch); that is where the model is fast. A batch that raises is rerun
 trunk by trunk, then sample by sample, so that only the bad sample becomes a ``failed`` row.
 
-Time step: a trunk's own stable explicit step (``default_time_step``, computed at rest), never
-longer than the uniform 1e6 Pa baseline trunk's, the cap the diagnosis applies too
-(``datagen.diagnosis.elephant_sim.time_step``). The rest bound sees only E; active tension
-adds geometric stiffness T / l that does not soften with E, so a softened trunk's longer
-rest step blew up under tensed reaches (measured on ``elephant_gradients.toml``: every
-``set4`` and g > 0.6 row that went unstable at its own 2-2.5 ms step runs at the 1 ms cap).
+Time step: a trunk's own stable explicit step, never longer than the uniform 1e6 Pa trunk's
+(``datagen.elephant.dynamics.capped_time_step``, which says why; the diagnosis uses it too).
 
 Per process, each trunk (moduli, gradient, effects) is built once with its time step and its
 rest equilibrium (:func:`_prepared`); :meth:`ElephantAdapter.warm` builds the sample-independent
@@ -315,10 +311,9 @@ class _Prepared:
 
     def time_step(self, record_hz: float) -> float:
         if record_hz not in self._steps:
-            from datagen.elephant.dynamics import default_time_step
+            from datagen.elephant.dynamics import capped_time_step
 
-            self._steps[record_hz] = min(default_time_step(self.trunk, record_hz),
-                                         _baseline_step(record_hz))
+            self._steps[record_hz] = capped_time_step(self.trunk, record_hz)
         return self._steps[record_hz]
 
     def equilibrium(self, tensions: np.ndarray) -> np.ndarray:
@@ -346,12 +341,3 @@ def _prepared(regions: tuple, gradient: float, effects: tuple) -> _Prepared:
     length = ElephantTrunk().length_m
     return _Prepared(ElephantTrunk(youngs_modulus_Pa=lambda arc: profile(arc, length),
                                    effects=effects_of("elephant", effects, make_effect)))
-
-
-@lru_cache(maxsize=None)
-def _baseline_step(record_hz: float) -> float:
-    """Stable step of the uniform 1e6 Pa trunk: the cap on every trunk's step."""
-    from datagen.elephant.dynamics import default_time_step
-    from datagen.elephant.trunk import ElephantTrunk
-
-    return default_time_step(ElephantTrunk(), record_hz)

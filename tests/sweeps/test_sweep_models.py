@@ -262,7 +262,9 @@ def test_a_softened_trunk_runs_at_the_baseline_step(tmp_path, fresh_trunk_cache)
         lengths = np.asarray(df.loc[case, "segment_length_m"])
         assert np.all((lengths > 0.9 * 1.85 / 9) & (lengths < 1.1 * 1.85 / 9))
     prepared = elephant._prepared((3.0e6, 1.0e6, 0.3e6), 0.0, ())
-    assert default_time_step(prepared.trunk) > prepared.time_step(100.0) == elephant._baseline_step(100.0)
+    from datagen.elephant.trunk import ElephantTrunk
+
+    assert default_time_step(prepared.trunk) > prepared.time_step(100.0) == default_time_step(ElephantTrunk())
     row = df.loc["soft_tip"]
     programme = force_programme(row.delta_force_longitudinal_N, row.mean_force_longitudinal_N,
                                 row.force_radial_N, row.reach_duration_s, 2.0)
@@ -275,7 +277,9 @@ def test_a_collapsing_truss_is_an_unstable_row_and_the_sweep_goes_on(tmp_path, f
                                                                        monkeypatch):
     # Without the cap (the trunk's own 2 ms step) the soft tip's sections fold: the row is
     # unstable with the reason, and the other stiffness case still runs.
-    monkeypatch.setattr(fresh_trunk_cache, "_baseline_step", lambda record_hz: float("inf"))
+    from datagen.elephant import dynamics
+
+    monkeypatch.setattr(dynamics, "capped_time_step", dynamics.default_time_step)
     db = run_sweep(write(tmp_path, "c.toml", SOFT_TIP), tmp_path / "db", progress=False)
     df = read_table(db).to_pandas().set_index("stiffness_case")
     assert df.loc["soft_tip", "status"] == "unstable"
