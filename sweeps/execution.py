@@ -79,14 +79,37 @@ def connect(address: str, timeout_s: float = 10.0):
         raise InputError(f"--scheduler {address}: cannot connect ({exc})") from None
 
 
+def _set_worker_profiler(running: bool, dask_worker=None) -> bool:
+    """Stop or restart a Dask worker's statistical profiler; whether it was running."""
+    sampler = dask_worker.periodic_callbacks.get("profile")
+    if sampler is None:
+        return False
+    was_running = sampler.is_running()
+    sampler.start() if running else sampler.stop()
+    return was_running
+
+
 def iter_dask(tasks: list[ShardTask], client) -> Iterator[tuple[int, pa.Table]]:
-    """Shards on the cluster of ``client`` (from :func:`connect`); closes the client."""
+    """Shards on the cluster of ``client`` (from :func:`connect`); closes the client.
+
+    The workers' statistical profiler is paused while the shards run and restarted after:
+    it samples the computing thread's stack every 10 ms under the GIL, which made a
+    24-reach rod-model shard 1.28 times slower on a one-worker cluster (1.58 s against
+    1.24 s with it off, 1.29 s in-process; 3 % on a human shard).
+    """
     from distributed import as_completed as dask_completed
 
+    profiling = client.run(_set_worker_profiler, False)
     try:
         keys = [f"trunklab-shard-{t.definition.sha256[:12]}-{t.index:05d}" for t in tasks]
         futures = client.map(compute_shard, tasks, key=keys, pure=False)
         for _future, result in dask_completed(futures, with_results=True):
             yield result
     finally:
+        resume = [worker for worker, was_running in profiling.items() if was_running]
+        if resume:
+            try:
+                client.run(_set_worker_profiler, True, workers=resume)
+            except Exception:  # a worker that left meanwhile has no profiler to restart
+                pass
         client.close()

@@ -127,6 +127,33 @@ def test_same_data_whatever_the_engine(tmp_path):
     assert content_sha256(run(other_seed, tmp_path / "seed4")) != serial
 
 
+def test_dask_workers_profiler_paused_during_shards_and_restarted(tmp_path, monkeypatch):
+    """The workers' stack sampler slows rod-model shards by about a quarter; a sweep pauses
+    it while its shards compute and leaves it running afterwards."""
+    from distributed import LocalCluster, get_worker
+
+    import sweeps.execution as execution
+
+    log = tmp_path / "profiler-while-computing.txt"  # the spy travels pickled, by value
+    real = execution.compute_shard
+
+    def spying(task):
+        with open(log, "a") as f:
+            f.write(str(int(get_worker().periodic_callbacks["profile"].is_running())))
+        return real(task)
+
+    monkeypatch.setattr(execution, "compute_shard", spying)
+    defn = make_definition(tmp_path)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, host="127.0.0.1",
+                      protocol="tcp", dashboard_address="127.0.0.1:0") as cluster:
+        workers = list(cluster.workers.values())
+        assert all(w.periodic_callbacks["profile"].is_running() for w in workers)
+        run(defn, tmp_path / "dask", scheduler=cluster.scheduler_address)
+        seen = log.read_text()
+        assert seen and set(seen) == {"0"}
+        assert all(w.periodic_callbacks["profile"].is_running() for w in workers)
+
+
 def test_out_dir_guard_writes_nothing(tmp_path):
     defn = make_definition(tmp_path)
     out = run(defn, tmp_path / "db")
