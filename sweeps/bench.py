@@ -113,7 +113,7 @@ def _interleaved_runs(text: str, n: int, shard: int, repeats: int, root: Path, e
             if round_:
                 timings[name][0].append(time.perf_counter() - start)
                 timings[name][1].append(_cpu_seconds() - cpu)
-    return {name: (statistics.median(w), statistics.median(c)) for name, (w, c) in timings.items()}
+    return {name: (statistics.median(w), statistics.median(c), w) for name, (w, c) in timings.items()}
 
 
 def _same_data_on_every_engine(text: str, root: Path, cluster) -> bool:
@@ -171,7 +171,7 @@ def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
     root.mkdir()
     timed = _interleaved_runs(text, n, shard, repeats, root, {
         "serial": {"workers": 1}, "pool": {"workers": 2}, "dask": {"scheduler": cluster.scheduler_address}})
-    (t1, cpu1), (t2, cpu2), (td, _) = timed["serial"], timed["pool"], timed["dask"]
+    (t1, cpu1, w1), (t2, cpu2, w2), (td, _, wd) = timed["serial"], timed["pool"], timed["dask"]
     return {
         # CPU seconds per sample do not depend on other load; 2 / cpu is what two idle
         # cores would give at perfect scaling.
@@ -186,6 +186,10 @@ def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
         # cores would allow (before any tail imbalance), whatever else loads this machine.
         "scaling_efficiency_from_cpu_time": cpu1 / cpu2,
         "dask_vs_pool_time_ratio": td / t2,
+        # The same two figures round by round (each round's engines ran back to back): their
+        # spread is how far the machine's other load moves them.
+        "scaling_efficiency_per_round": [(a / b) / 2.0 for a, b in zip(w1, w2)],
+        "dask_vs_pool_time_ratio_per_round": [a / b for a, b in zip(wd, w2)],
         "same_content_sha256_all_engines": _same_data_on_every_engine(text, root, cluster),
     }
 
@@ -232,7 +236,11 @@ def run(quick: bool = True) -> dict:
     # Enough samples that pool and cluster start-up and per-shard overhead are amortised
     # (with 512 subjects a run lasts 4-5 s and the scaling moved by 0.15 between runs);
     # sixteen human shards (eight per worker) keep the tail short.
-    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 96, 3)
+    # Elephant runs are short (about 5 s in one worker for 96 reaches), so the full bench
+    # uses 192 reaches and five rounds: with 96 and three, the scaling moved 0.75-0.89 between
+    # runs an hour apart.
+    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 192, 3)
+    elephant_repeats = repeats if quick else 5
     load_before = os.getloadavg()[0]
     physics = human_physics_ms(16 if quick else 64)
     start = time.perf_counter()
@@ -244,10 +252,10 @@ def run(quick: bool = True) -> dict:
         root = Path(tmp)
         human = _model_figures("human", HUMAN, n_human, max(1, n_human // (8 if quick else 16)), repeats,
                                root, cluster)
-        # Reaches batch within a shard, so shards are few; four rather than two, because
-        # with two the Dask scheduler at times ran both on one worker (Dask/pool 1.6).
-        elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 4)),
-                                  repeats, root, cluster)
+        # Reaches batch within a shard, so shards are few (24 reaches each in the full
+        # bench); with two shards the Dask scheduler at times ran both on one worker.
+        elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 8)),
+                                  elephant_repeats, root, cluster)
     return {
         "sweep_throughput": {
             "human_subjects_per_s_2_workers": human["samples_per_s_pool_2_workers"],
