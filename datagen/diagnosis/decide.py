@@ -44,7 +44,10 @@ def decide(
     allowed: tuple[float, float],
 ) -> Decision:
     drop = heldout_rss_base - heldout_rss_with
-    excess = max(heldout_rss_base - n_heldout * sigma**2, 1e-300)
+    # Floored at one sample's noise: where the baseline's held-out misfit is already at the
+    # noise (a short held-out reach), the share would be a division by nothing (it was
+    # reported as 1e296); floored, it equals the chi^2 drop, so the decision is unchanged.
+    excess = max(heldout_rss_base - n_heldout * sigma**2, sigma**2)
     share = drop / excess
     chi2_drop = drop / sigma**2
     reduction = 1.0 - (heldout_rss_with / heldout_rss_base) ** 0.5 if heldout_rss_base > 0 else 0.0

@@ -199,6 +199,15 @@ def best_start(trials: list[MeasuredTrial], trunks: list, starts: list[np.ndarra
     return np.array([points[pick[k] * n + k] for k in range(n)])
 
 
+def profiled_numbers(numbers: np.ndarray, jac: list, theta_col: list, theta: float) -> np.ndarray:
+    """Every trial's numbers moved by their linear answer to a strength change ``theta``
+    from 0: minus theta times the least-squares fit of the strength's column by the
+    numbers' columns (the profile the screen's score assumes), clipped to the bounds."""
+    x = np.array([numbers[k] - theta * np.linalg.lstsq(J, j, rcond=None)[0]
+                  for k, (J, j) in enumerate(zip(jac, theta_col))])
+    return np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)
+
+
 def fit_programmes(trials: list[MeasuredTrial], trunks: list, start: np.ndarray,
                    max_iter: int = 12, rtol: float = 1e-4) -> ProgrammeFit:
     """Each trial's nine numbers under its own trunk, side by side (see the module doc).
@@ -288,12 +297,15 @@ def _joint_proposal(lin, theta: float, numbers: np.ndarray, lam: float, allowed)
 def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
                   base: ProgrammeFit, sigma_m: float, max_iter: int = 12,
                   rtol: float = 1e-4, race_after: int | None = 4,
-                  race_margin_chi2: float = 25.0) -> list[StrengthFit]:
+                  race_margin_chi2: float = 25.0,
+                  start_numbers: list | None = None) -> list[StrengthFit]:
     """For each candidate, the joint least squares of its strength and every trial's numbers
     (arrowhead normal equations solved by the Schur complement on the strength, a
     Levenberg-Marquardt damping per candidate), candidates side by side.
 
-    Start: the given strength, halved while its runs go unstable.
+    Start: the given strength with ``start_numbers[q]`` (default: the baseline's numbers);
+    where its runs go unstable, the strength is halved and the numbers reset to the
+    baseline's.
 
     A race: from iteration ``race_after`` on, a candidate that trails the leading one by
     more than ``race_margin_chi2`` sigma^2 plus ``RACE_PACE_FACTOR`` times what it would
@@ -307,7 +319,8 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
     a diagnosis and decided nothing. ``race_after=None`` iterates every candidate to the end.
     """
     n, m = len(trials), len(problems)
-    xs = [base.numbers.copy() for _ in problems]
+    xs = [base.numbers.copy() for _ in problems] if start_numbers is None else \
+        [np.array(x, dtype=float) for x in start_numbers]
     lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
 
     def linearise_at(qs, thetas_q, xs_q, full=None):
@@ -332,6 +345,7 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
             lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
             if not np.isfinite(rss[q]):
                 thetas[q] *= 0.5
+                xs[q] = base.numbers.copy()
     lam = [1e-3] * m
     # As in fit_programmes: after an accepted step, propose and linearise at once; after a
     # rejection only probe (n runs per damping, not 11 n); after an accepted probe, relinearise.

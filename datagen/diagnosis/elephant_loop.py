@@ -38,7 +38,7 @@ from tqdm import tqdm
 
 from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
 from datagen.diagnosis.elephant_fit import (EffectProblem, best_start, fit_programmes, fit_strengths,
-                                            linearise, strength_information)
+                                            linearise, profiled_numbers, strength_information)
 from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches, simulate_centres
 from datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
 from datagen.diagnosis.threads import single_thread_blas
@@ -228,7 +228,18 @@ def _run(trials, add, progress) -> dict:
     # the one-step estimate, a planted gradient of 0.5 was refitted at 0.67 with a misfit
     # worse than the baseline's); approached from below the profile stays smooth.
     starts = [0.5 * screens[n][1] if screens[n][1] > 0 else 0.5 * classes[n].typical for n in names]
-    refit_list = fit_strengths(fit_trials, [problems[n] for n in names], starts, base_fit, sigma)
+    # Each trial's numbers start from the better of the baseline's and the baseline's moved
+    # by their linear answer to the start strength (the screen's profile). With the
+    # baseline's numbers alone, the start misfit of a short-reach anisotropy plant was 4.4
+    # times the baseline's, and its refit stalled above the baseline (seed 5 of the tests).
+    nf = len(fit_k)
+    start_trunks = [problems[n].trunk_at(th) for n, th in zip(names, starts) for _ in fit_k]
+    profiled = [profiled_numbers(base_fit.numbers, base_fit.jacobian, columns[q * nf:(q + 1) * nf], starts[q])
+                for q in range(len(names))]
+    chosen_numbers = best_start(fit_trials * len(names), start_trunks,
+                                [np.tile(base_fit.numbers, (len(names), 1)), np.concatenate(profiled)])
+    refit_list = fit_strengths(fit_trials, [problems[n] for n in names], starts, base_fit, sigma,
+                               start_numbers=[chosen_numbers[q * nf:(q + 1) * nf] for q in range(len(names))])
     # Held out: each candidate's strength fixed, the held-out programmes refitted; the
     # baseline's held-out programmes are refitted alongside, with the same iterations, so
     # that no candidate wins by merely getting more of them. A candidate's held-out fit

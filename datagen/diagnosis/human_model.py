@@ -9,6 +9,12 @@ force value: the model is causal, so truncating the padded response is exact). H
 units are whole force levels: with trials sorted by force, every second one from the
 second on (60/100/140 N fit, 80/120 N held out for the default five levels), so the fit
 spans the full amplitude range and the held-out levels test it in between.
+
+The measured force is low-passed before it drives the model (zero-phase 4th-order
+Butterworth at :data:`FORCE_LOWPASS_HZ`, far above the trunk's 0.5-10 Hz modes): the load
+cell's broadband noise would otherwise enter the dynamics as input and bias the nonlinear
+effects, friction most (a dithered input keeps a Coulomb element slipping, so its fitted
+strength is pushed up). The displacement is fitted as measured.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ from datagen.effects import effect_names, make_effect
 from datagen.errors import InputError
 from datagen.measurements.human_series import HumanSeries
 
+FORCE_LOWPASS_HZ = 40.0
 STIFFNESS_RANGE = (0.05, 20.0)
 MASS_RANGE = (0.05, 20.0)
 DAMPING_RANGE = (0.01, 0.9)
@@ -60,7 +67,9 @@ class HumanDiagnosisModel:
         if not self.sigma > 0:
             self.sigma = 1e-6  # noise-free synthetic data: any positive scale will do
         self.n_max = max(t.n_samples for t in self.trials)
-        self.forces = np.stack([np.pad(t.force_N, (0, self.n_max - t.n_samples), mode="edge")
+        self.input_preprocessing = {"force_lowpass_hz": _usable_cutoff(FORCE_LOWPASS_HZ, self.dt_s)}
+        self.forces = np.stack([np.pad(lowpass(t.force_N, self.input_preprocessing["force_lowpass_hz"],
+                                               self.dt_s), (0, self.n_max - t.n_samples), mode="edge")
                                 for t in self.trials])
         self.base_x0 = self._initial_guess()
 
@@ -135,6 +144,22 @@ class HumanDiagnosisModel:
         f_meas = _dominant_frequency(_ringing(last.displacement_m, last.force_N), self.dt_s)
         mass = stiffness * (f_nom / f_meas) ** 2 if f_nom > 0 and f_meas > 0 else stiffness
         return np.array([stiffness, float(np.clip(mass, *MASS_RANGE)), x[2]])
+
+
+def _usable_cutoff(cutoff_hz: float, dt_s: float) -> float | None:
+    """The cutoff, or None where the sampling is too slow for it to remove anything."""
+    return cutoff_hz if cutoff_hz < 0.4 / dt_s else None
+
+
+def lowpass(signal: np.ndarray, cutoff_hz: float | None, dt_s: float) -> np.ndarray:
+    """Zero-phase 4th-order Butterworth low-pass (``cutoff_hz`` None: unchanged). Even
+    extension at the ends, so a noisy first or last sample is not mirrored into a step."""
+    if cutoff_hz is None:
+        return np.asarray(signal, float)
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(4, cutoff_hz, fs=1.0 / dt_s, output="sos")
+    return sosfiltfilt(sos, np.asarray(signal, float), padtype="even")
 
 
 def _ringing(displacement: np.ndarray, force: np.ndarray) -> np.ndarray:

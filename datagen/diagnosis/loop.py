@@ -109,6 +109,7 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
         "parameters": dict(zip(adapter.base_names, map(float, base.x))),
         "ci95": {n: list(base.ci95(n)) for n in adapter.base_names},
         "noise_sd": adapter.sigma,
+        "input_preprocessing": getattr(adapter, "input_preprocessing", None),
         "fit_units": [adapter.unit_labels[i] for i in fit_units],
         "heldout_units": [adapter.unit_labels[i] for i in held_units],
         "localise": adapter.localise(fit_units, base.residual),

@@ -1,9 +1,9 @@
 """Elephant diagnosis on synthetic backbones with a hidden effect: the right effect, or none.
 
-Four short reaches (1-1.4 s; trial 4 held out) keep each diagnosis to well under a minute;
-the full matrix of the issue (each effect at two strengths and two marker-noise levels, 8
-reaches of 1-3 s) is run by ``python -m datagen.diagnosis.elephant_scorecard`` and quoted
-in docs/diagnosis.md. The diagnosis only sees the measurement file; the tests check what
+Four short reaches (1-1.4 s; trial 4 held out) keep each diagnosis under a minute. Each of
+the three effects is planted at its stronger strength with 3 mm noise here; the full matrix
+(two strengths and two marker-noise levels each, plus null files) is run by
+``python -m datagen.diagnosis.elephant_scorecard`` and quoted in docs/diagnosis.md. The diagnosis only sees the measurement file; the tests check what
 it reports against what was planted.
 """
 
@@ -104,3 +104,32 @@ def test_planted_stiffness_gradient_is_found_blind_and_the_excess_misfit_halves(
     assert saved["model"] == "elephant" and saved["missing_effect"] == "stiffness_gradient"
     for name in ("report.md", "signals.png", "residual_map.png", "diagnosis.rrd"):
         assert (tmp_path / "out" / name).stat().st_size > 0
+
+
+def test_planted_anisotropy_is_found_and_the_excess_misfit_halves(tmp_path):
+    """Anisotropy 0.5 with 3 mm marker noise (a fresh seed): ranked first and reported, not
+    taken for the gradient, and the held-out misfit beyond noise at least halves."""
+    report = _diagnose(tmp_path, "anisotropic_stiffness=0.5", seed=5)
+    assert report["ranking"][0]["effect"] == "anisotropic_stiffness"
+    assert report["missing_effect"] == "anisotropic_stiffness"
+    w, b = report["with_effect"], report["baseline"]
+    assert b["heldout_excess_rms_mm"] > 0.3
+    assert w["heldout_excess_rms_mm"] <= 0.5 * b["heldout_excess_rms_mm"]
+    assert w["ci95"][0] > 0
+    assert w["strength"] == pytest.approx(0.5, abs=0.12)
+
+
+def test_planted_viscosity_is_found_and_the_heldout_chi2_falls(tmp_path):
+    """Kelvin-Voigt viscosity of 0.016 s with 3 mm noise: ranked first and reported, its
+    interval covers the truth. At 0.008 s with this seed the held-out reach shows no misfit
+    beyond the noise, so nothing can be decided on it (the scorecard has that case); at
+    0.016 s the baseline's held-out misfit is still near the noise, so the error that falls
+    is the held-out chi^2, by more than the decision's 25."""
+    report = _diagnose(tmp_path, "tissue_viscosity=0.016", seed=5)
+    first = report["ranking"][0]
+    assert first["effect"] == "tissue_viscosity"
+    assert report["missing_effect"] == "tissue_viscosity"
+    assert first["heldout_chi2_drop"] >= 25.0
+    w, b = report["with_effect"], report["baseline"]
+    assert w["heldout_error"] < b["heldout_error"]
+    assert w["ci95"][0] > 0 and w["ci95"][0] <= 0.016 <= w["ci95"][1]
