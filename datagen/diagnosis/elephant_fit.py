@@ -296,7 +296,7 @@ def _joint_proposal(lin, theta: float, numbers: np.ndarray, lam: float, allowed)
 
 def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
                   base: ProgrammeFit, sigma_m: float, max_iter: int = 12,
-                  rtol: float = 1e-4, race_after: int | None = 4,
+                  rtol: float = 1e-4, race_after: int | None = 3,
                   race_margin_chi2: float = 25.0,
                   start_numbers: list | None = None) -> list[StrengthFit]:
     """For each candidate, the joint least squares of its strength and every trial's numbers
@@ -307,7 +307,10 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
     where its runs go unstable, the strength is halved and the numbers reset to the
     baseline's.
 
-    A race: from iteration ``race_after`` on, a candidate that trails the leading one by
+    A race: from iteration ``race_after`` on (3, the first with a pace over three
+    iterations behind it; at 4 the 8-reach file spent one more iteration on a viscosity
+    candidate stuck about 7000 sigma^2 behind, and the short scorecard was identical), a
+    candidate that trails the leading one by
     more than ``race_margin_chi2`` sigma^2 plus ``RACE_PACE_FACTOR`` times what it would
     gain in the remaining iterations at its pace over the last three stops iterating, and
     is reported where it stopped (``stopped_behind``). Levenberg-Marquardt gains shrink as
@@ -354,7 +357,7 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
     behind: set = set()
     history = [[v] for v in rss]
     for iteration in range(max_iter):
-        if race_after is not None and iteration >= race_after:
+        if race_after is not None and iteration >= max(race_after, 3):
             lead = int(np.argmin(rss))
             for q in mode:
                 pace = (history[q][-4] - rss[q]) / 3.0
