@@ -99,8 +99,9 @@ def iter_dask(tasks: list[ShardTask], client) -> Iterator[tuple[int, pa.Table]]:
     """
     from distributed import as_completed as dask_completed
 
-    profiling = client.run(_set_worker_profiler, False)
+    profiling: dict = {}
     try:
+        profiling = client.run(_set_worker_profiler, False)
         keys = [f"trunklab-shard-{t.definition.sha256[:12]}-{t.index:05d}" for t in tasks]
         futures = client.map(compute_shard, tasks, key=keys, pure=False)
         for _future, result in dask_completed(futures, with_results=True):

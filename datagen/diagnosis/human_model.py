@@ -152,9 +152,10 @@ def _usable_cutoff(cutoff_hz: float, dt_s: float) -> float | None:
 
 
 def lowpass(signal: np.ndarray, cutoff_hz: float | None, dt_s: float) -> np.ndarray:
-    """Zero-phase 4th-order Butterworth low-pass (``cutoff_hz`` None: unchanged). Even
-    extension at the ends, so a noisy first or last sample is not mirrored into a step."""
-    if cutoff_hz is None:
+    """Zero-phase 4th-order Butterworth low-pass (``cutoff_hz`` None, or a record too short
+    for the filter's edge padding: unchanged). Even extension at the ends, so a noisy first
+    or last sample is not mirrored into a step."""
+    if cutoff_hz is None or np.size(signal) < 64:
         return np.asarray(signal, float)
     from scipy.signal import butter, sosfiltfilt
 
