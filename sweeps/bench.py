@@ -91,7 +91,8 @@ def _cpu_seconds() -> float:
 
 
 def _interleaved_runs(text: str, n: int, shard: int, repeats: int, root: Path, engines: dict) -> dict:
-    """Per engine, the median wall and CPU seconds of whole sweeps.
+    """Per engine, the median wall and CPU seconds of whole sweeps, and the wall seconds of
+    every timed round.
 
     Engines take turns within every round (1 worker, pool, Dask, then again), so a change in
     the machine's other load during the bench hits each of them alike instead of whichever

@@ -227,7 +227,8 @@ def _run(trials, add, progress) -> dict:
     # effects, and past the optimum the softened trunk's reaches turn violent (started at
     # the one-step estimate, a planted gradient of 0.5 was refitted at 0.67 with a misfit
     # worse than the baseline's); approached from below the profile stays smooth.
-    starts = [0.5 * screens[n][1] if screens[n][1] > 0 else 0.5 * classes[n].typical for n in names]
+    starts = [float(np.clip(0.5 * screens[n][1] if screens[n][1] > 0 else 0.5 * classes[n].typical,
+                            *classes[n].allowed)) for n in names]
     # Each trial's numbers start from the better of the baseline's and the baseline's moved
     # by their linear answer to the start strength (the screen's profile). With the
     # baseline's numbers alone, the start misfit of a short-reach anisotropy plant was 4.4

@@ -24,8 +24,6 @@ class BatchKernel:
     def __init__(self, system: RodSystem, batch: int, per_member=None):
         """``per_member``: optional (stiffness (R, B), damping (R, B)) overriding the system's."""
         n_rods, n_nodes = system.n_rods, system.n_nodes
-        self.i = np.ascontiguousarray(system.rods[:, 0])
-        self.j = np.ascontiguousarray(system.rods[:, 1])
         self.k = system.stiffness_N_m[:, None]
         self.c = system.damping_N_s_m[:, None]
         if per_member is not None:
