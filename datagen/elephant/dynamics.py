@@ -179,7 +179,7 @@ def simulate_batch(
     active = ctrl_T[0]
     acc = accelerations(x, v, active)
     half = 0.5 * dt
-    kick = np.empty_like(v)  # reused: the loop allocates nothing per step but the kernel's output
+    kick = np.empty_like(v)  # reused: the loop allocates nothing per step
     for step in tqdm(range(1, n_steps + 1), disable=not progress, desc="rod dynamics",
                      mininterval=0.5, leave=False):
         v += np.multiply(acc, half, out=kick)

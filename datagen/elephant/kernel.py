@@ -1,85 +1,105 @@
-"""Allocation-free batched acceleration kernel for the Verlet loop.
+"""Compiled batched acceleration kernel for the Verlet loop.
 
-Contract: ``BatchKernel(system, batch)`` preallocates every per-rod work array once;
-``kernel(x, v, active)`` returns node accelerations (N, 3, B) for positions and velocities
-laid out (node, xyz, batch) and active tensions (R, B), identical (to round-off) to
-:func:`datagen.elephant.rods.accelerations`. Rod end differences are one sparse product with
-the rods' difference matrix, the scatter one with its transpose, the squared lengths and
-elongation rates two adds of slices each into reused buffers; no ``np.add.at``. Measured about 2x faster than the
-generic routine at batch 256; the sparse differences took a further quarter off (about 800 to
-600 us per call at batch 66, one core).
+Contract: ``BatchKernel(system, batch)`` holds the rods' parameters as contiguous
+(rod, batch) arrays and one output buffer; ``kernel(x, v, active)`` returns node
+accelerations (N, 3, B) for positions and velocities laid out (node, xyz, batch) and active
+tensions (R, B), equal to round-off to :func:`datagen.elephant.rods.accelerations` (the
+readable reference, which the tests compare it with). The returned array is the kernel's
+own buffer, overwritten by the next call.
+
+Why compiled: a rod's force is about twenty flops, and the array version made a dozen
+passes over (rod, xyz, batch) temporaries for them; compiled loops per rod over the batch
+(contiguous, so they vectorise) do the same arithmetic in two passes. Each batch member is
+computed on its own, in a fixed order, so a row's result never depends on the rest of
+its batch. The operations and their order per rod are those of the array version:
+d = x_j - x_i, l = sqrt((dx^2 + dy^2) + dz^2), T = k (l - L0) [+ c (d . dv) / l] + T_act,
+and the force (T / l) d onto node i, its negative onto node j.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from datagen.elephant.hydrostatics import pressure_forces
 from datagen.elephant.rods import RodSystem
 
 
+@njit(cache=True, nogil=True)
+def _rod_forces(rod_i, rod_j, k, c, rest, damped, x, v, active, out):
+    """Sum every rod's end forces into ``out`` (N, 3, B), which is zeroed first."""
+    out[:] = 0.0
+    n_batch = x.shape[2]
+    # Per rod, two loops over the batch: one reads positions and velocities only, one
+    # writes the end forces only. A single loop that did both did not vectorise (its
+    # loads and stores could alias); this split is about 1.6x faster at batch 40.
+    dx, dy, dz = np.empty(n_batch), np.empty(n_batch), np.empty(n_batch)
+    scale = np.empty(n_batch)
+    for r in range(rod_i.shape[0]):
+        i, j = rod_i[r], rod_j[r]
+        xi0, xi1, xi2, xj0, xj1, xj2 = x[i, 0], x[i, 1], x[i, 2], x[j, 0], x[j, 1], x[j, 2]
+        vi0, vi1, vi2, vj0, vj1, vj2 = v[i, 0], v[i, 1], v[i, 2], v[j, 0], v[j, 1], v[j, 2]
+        k_r, c_r, active_r, rest_r = k[r], c[r], active[r], rest[r]
+        for b in range(n_batch):
+            ex, ey, ez = xj0[b] - xi0[b], xj1[b] - xi1[b], xj2[b] - xi2[b]
+            length = np.sqrt((ex * ex + ey * ey) + ez * ez)
+            tension = (length - rest_r) * k_r[b]
+            if damped:  # c dl/dt with dl/dt = u . (v_j - v_i)
+                rate = ((ex * (vj0[b] - vi0[b]) + ey * (vj1[b] - vi1[b]))
+                        + ez * (vj2[b] - vi2[b])) / length
+                tension += rate * c_r[b]
+            tension += active_r[b]
+            dx[b], dy[b], dz[b] = ex, ey, ez
+            scale[b] = tension / length  # force = T u = (T / l) d
+        oi0, oi1, oi2, oj0, oj1, oj2 = out[i, 0], out[i, 1], out[i, 2], out[j, 0], out[j, 1], out[j, 2]
+        for b in range(n_batch):
+            fx, fy, fz = dx[b] * scale[b], dy[b] * scale[b], dz[b] * scale[b]
+            oi0[b] += fx
+            oi1[b] += fy
+            oi2[b] += fz
+            oj0[b] -= fx
+            oj1[b] -= fy
+            oj2[b] -= fz
+
+
+@njit(cache=True, nogil=True)
+def _to_accelerations(out, inv_m, gravity, drag, v):
+    """out <- out / m + g - drag v on free nodes (inv_m and gravity are 0 on fixed ones)."""
+    n_nodes, _, n_batch = out.shape
+    for n in range(n_nodes):
+        for a in range(3):
+            for b in range(n_batch):
+                out[n, a, b] = out[n, a, b] * inv_m[n] + gravity[n, a] - drag[n] * v[n, a, b]
+
+
 class BatchKernel:
-    """Accelerations of a batch of identical rod systems, with reusable work arrays."""
+    """Accelerations of a batch of rod systems of one geometry, with a reused buffer."""
 
     def __init__(self, system: RodSystem, batch: int, per_member=None):
         """``per_member``: optional (stiffness (R, B), damping (R, B)) overriding the system's."""
-        n_rods, n_nodes = system.n_rods, system.n_nodes
-        self.k = system.stiffness_N_m[:, None]
-        self.c = system.damping_N_s_m[:, None]
+        n_rods = system.n_rods
+        k, c = system.stiffness_N_m[:, None], system.damping_N_s_m[:, None]
         if per_member is not None:
-            self.k, self.c = (np.asarray(a, dtype=float) for a in per_member)
-        self.rest = system.rest_length_m[:, None]
+            k, c = (np.asarray(a, dtype=float) for a in per_member)
+        self.k = np.ascontiguousarray(np.broadcast_to(k, (n_rods, batch)), dtype=float)
+        self.c = np.ascontiguousarray(np.broadcast_to(c, (n_rods, batch)), dtype=float)
         self.damped = bool(np.any(self.c))
-        inv_m = system.inverse_mass_free[:, None, None]
+        self.rest = np.ascontiguousarray(system.rest_length_m, dtype=float)
+        self.rod_i = np.ascontiguousarray(system.rods[:, 0], dtype=np.int64)
+        self.rod_j = np.ascontiguousarray(system.rods[:, 1], dtype=np.int64)
+        inv_m = system.inverse_mass_free
         free = (inv_m > 0).astype(float)
         self.inv_m = inv_m
-        self.gravity = free * system.gravity_m_s2.reshape(1, 3, 1)
+        self.gravity = np.ascontiguousarray(free[:, None] * system.gravity_m_s2[None, :])
         self.drag = system.drag_per_s * free
-        self.has_drag = bool(np.any(self.drag))
-        self._nodes = np.empty((n_nodes, 3, batch))
-        self.incidence_T = system.incidence_T
-        # d = x_j - x_i for every rod at once: one sparse product instead of two gathers
-        # and a subtraction (the incidence matrix with its sign flipped, transposed).
-        self.difference = (-system.incidence_T.T).tocsr()
         self.volumes = system.volumes
-        self.shape = (n_nodes, 3, batch)
-        self._tmp = np.empty((n_rods, 3, batch))
-        self._length = np.empty((n_rods, batch))
-        self._tension = np.empty((n_rods, batch))
-        self._rate = np.empty((n_rods, batch))
-
-    def _dot(self, p: np.ndarray, q: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Per rod and batch member, p . q over xyz, summed (x + y) + z as ``np.sum`` does
-        (einsum was as fast but its rounding depended on the batch size, so a row would no
-        longer be independent of the rest of its batch)."""
-        np.multiply(p, q, out=self._tmp)
-        np.add(self._tmp[:, 0], self._tmp[:, 1], out=out)
-        out += self._tmp[:, 2]
-        return out
+        self._out = np.empty((system.n_nodes, 3, batch))
 
     def __call__(self, x: np.ndarray, v: np.ndarray, active: np.ndarray) -> np.ndarray:
-        tmp, length, tension, rate = self._tmp, self._length, self._tension, self._rate
-        n_rods = tmp.shape[0]
-        d = (self.difference @ x.reshape(x.shape[0], -1)).reshape(n_rods, 3, -1)
-        self._dot(d, d, out=length)
-        np.sqrt(length, out=length)
-        np.subtract(length, self.rest, out=tension)
-        np.multiply(tension, self.k, out=tension)
-        if self.damped:
-            dv = (self.difference @ v.reshape(v.shape[0], -1)).reshape(n_rods, 3, -1)
-            self._dot(d, dv, out=rate)
-            np.divide(rate, length, out=rate)  # dl/dt = u . (v_j - v_i)
-            np.multiply(rate, self.c, out=rate)
-            tension += rate
-        tension += active
-        # Force on the rod ends = T u = (T / l) d: one division instead of normalising d.
-        np.divide(tension, length, out=tension)
-        np.multiply(d, tension[:, None, :], out=tmp)
-        acc = np.asarray(self.incidence_T @ tmp.reshape(tmp.shape[0], -1)).reshape(self.shape)
+        out = self._out
+        _rod_forces(self.rod_i, self.rod_j, self.k, self.c, self.rest, self.damped,
+                    x, v, active, out)
         if self.volumes is not None:
-            acc += pressure_forces(self.volumes, x)
-        acc *= self.inv_m
-        acc += self.gravity
-        if self.has_drag:
-            acc -= np.multiply(self.drag, v, out=self._nodes)
-        return acc
+            out += pressure_forces(self.volumes, x)
+        _to_accelerations(out, self.inv_m, self.gravity, self.drag, v)
+        return out
