@@ -34,7 +34,11 @@ class MeasuredTrial:
         return float(self.t_s[-1])
 
 
-MIN_ROWS_PER_PART = 4  # a group is split over the workers when each part gets this many rows
+# A group is split over the workers only when each part gets this many rows: narrower
+# batches run the kernel's scalar loops (datagen.elephant.kernel.padded_batch), and two
+# halves of a 30-row group cost more than the whole on one core. The 8-reach diagnosis
+# took 54 s with a floor of 4 rows, 41 s with 12 and 39 s with 24.
+MIN_ROWS_PER_PART = 24
 RUNS = {"reaches": 0}  # reaches simulated so far in this process (for reports and benches)
 _POOL: dict = {"executor": None, "workers": 1}
 

@@ -28,7 +28,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from datagen.elephant.geometry import NODES_PER_SECTION
-from datagen.elephant.kernel import BatchKernel
+from datagen.elephant.kernel import BatchKernel, padded_batch
 from datagen.elephant.rods import stable_time_step
 from datagen.elephant.statics import static_equilibrium
 from datagen.elephant.trunk import ElephantTrunk
@@ -159,52 +159,53 @@ def simulate_batch(
 
     x0 = _equilibria(trunks, controls[:, 0]) if initial_positions_m is None else \
         np.broadcast_to(np.asarray(initial_positions_m, float), (batch, trunk.n_nodes, 3))
+    v0 = np.zeros_like(x0) if initial_velocities_m_s is None else \
+        np.broadcast_to(np.asarray(initial_velocities_m_s, float), x0.shape)
+    # The kernel runs a padded batch (copies of the last member, dropped at the end).
+    pad = np.minimum(np.arange(padded_batch(batch)), batch - 1)
     # Internal layout (node, xyz, batch): rod end gathers are contiguous row takes.
-    x = np.array(np.transpose(x0, (1, 2, 0)), order="C")  # a writable copy
-    v = np.zeros_like(x) if initial_velocities_m_s is None else np.array(
-        np.transpose(np.broadcast_to(initial_velocities_m_s, x0.shape), (1, 2, 0)), order="C")
-    ctrl_T = np.ascontiguousarray(np.transpose(controls, (1, 2, 0)))  # (n_ctrl, R, B)
+    x = np.ascontiguousarray(np.transpose(x0[pad], (1, 2, 0)))  # writable copies
+    v = np.ascontiguousarray(np.transpose(v0[pad], (1, 2, 0)))
+    ctrl_T = np.ascontiguousarray(np.transpose(controls[pad], (1, 2, 0)))  # (n_ctrl, R, B)
 
     n_rec = n_steps // steps_per_record + 1
-    rec_x = np.empty((n_rec, trunk.n_nodes, 3, batch))
+    rec_x = np.empty((n_rec, trunk.n_nodes, 3, pad.size))
     rec_v = np.empty_like(rec_x)
     rec_tension_idx = np.empty(n_rec, dtype=np.int64)
     rec_x[0], rec_v[0], rec_tension_idx[0] = x, v, 0
 
     per_member = None
     if len(trunks) > 1:
-        per_member = (np.stack([t.rod_stiffness_N_m for t in trunks], axis=1),
-                      np.stack([t.rod_damping_N_s_m for t in trunks], axis=1))
-    accelerations = BatchKernel(system, batch, per_member)
-    active = ctrl_T[0]
-    acc = accelerations(x, v, active)
-    half = 0.5 * dt
-    kick = np.empty_like(v)  # reused: the loop allocates nothing per step
-    for step in tqdm(range(1, n_steps + 1), disable=not progress, desc="rod dynamics",
-                     mininterval=0.5, leave=False):
-        v += np.multiply(acc, half, out=kick)
-        x += np.multiply(v, dt, out=kick)
-        # The closing half-kick uses the control of the interval just integrated; at a
-        # control switch the opening half-kick of the next step gets a fresh evaluation
+        per_member = (np.stack([trunks[b].rod_stiffness_N_m for b in pad], axis=1),
+                      np.stack([trunks[b].rod_damping_N_s_m for b in pad], axis=1))
+    accelerations = BatchKernel(system, pad.size, per_member)
+    acc = accelerations(x, v, ctrl_T[0])
+    # Steps are taken in chunks between events (a control switch, a record); within a
+    # chunk the control is constant and the kernel runs the steps in one compiled loop.
+    chunk = math.gcd(steps_per_control, steps_per_record)
+    bar = tqdm(total=n_steps, disable=not progress, desc="rod dynamics", mininterval=0.5, leave=False)
+    step = 0
+    while step < n_steps:
+        n = min(chunk, n_steps - step)
+        # Every step's closing half-kick uses the control of the interval it integrates.
+        acc = accelerations.advance(x, v, acc, ctrl_T[min(step // steps_per_control, n_ctrl - 1)], n, dt)
+        step += n
+        bar.update(n)
+        # At a control switch the opening half-kick of the next step gets a fresh evaluation
         # with the new control (otherwise each switch costs an O(dt) impulse error).
-        active = ctrl_T[min((step - 1) // steps_per_control, n_ctrl - 1)]
-        # Velocity-dependent forces see the half-step velocity (explicit, lagging by dt/2):
-        # an extrapolated full-step velocity would be more accurate but shrinks the stable
-        # step of the stiff, damped radial rods well below the bound used here.
-        acc = accelerations(x, v, active)
-        v += np.multiply(acc, half, out=kick)
         next_ctrl = min(step // steps_per_control, n_ctrl - 1)
         if step % steps_per_control == 0 and next_ctrl != (step - 1) // steps_per_control:
             acc = accelerations(x, v, ctrl_T[next_ctrl])
         if step % steps_per_record == 0:
             r = step // steps_per_record
             rec_x[r], rec_v[r] = x, v
-            rec_tension_idx[r] = min(step // steps_per_control, n_ctrl - 1)
+            rec_tension_idx[r] = next_ctrl
+    bar.close()
     t = np.arange(n_rec) * steps_per_record * dt
     return BatchTrajectory(
         t_s=t,
-        positions_m=np.transpose(rec_x, (3, 0, 1, 2)),
-        velocities_m_s=np.transpose(rec_v, (3, 0, 1, 2)),
-        active_tension_N=np.transpose(ctrl_T[rec_tension_idx], (2, 0, 1)),
+        positions_m=np.transpose(rec_x[..., :batch], (3, 0, 1, 2)),
+        velocities_m_s=np.transpose(rec_v[..., :batch], (3, 0, 1, 2)),
+        active_tension_N=np.transpose(ctrl_T[rec_tension_idx][..., :batch], (2, 0, 1)),
         dt_s=dt,
     )

@@ -1,11 +1,13 @@
-"""Compiled batched acceleration kernel for the Verlet loop.
+"""Compiled batched accelerations and Verlet steps for the rod dynamics.
 
 Contract: ``BatchKernel(system, batch)`` holds the rods' parameters as contiguous
 (rod, batch) arrays and one output buffer; ``kernel(x, v, active)`` returns node
 accelerations (N, 3, B) for positions and velocities laid out (node, xyz, batch) and active
 tensions (R, B), equal to round-off to :func:`datagen.elephant.rods.accelerations` (the
 readable reference, which the tests compare it with). The returned array is the kernel's
-own buffer, overwritten by the next call.
+own buffer, overwritten by the next call. ``kernel.advance(x, v, acc, active, n, dt)``
+takes n kick-drift-kick steps under one control in one compiled loop (the per-step Python
+overhead was about 60 us, as much as the forces of ten reaches).
 
 Why compiled: a rod's force is about twenty flops, and the array version made a dozen
 passes over (rod, xyz, batch) temporaries for them; compiled loops per rod over the batch
@@ -25,16 +27,15 @@ from datagen.elephant.hydrostatics import pressure_forces
 from datagen.elephant.rods import RodSystem
 
 
-@njit(cache=True, nogil=True)
-def _rod_forces(rod_i, rod_j, k, c, rest, damped, x, v, active, out):
-    """Sum every rod's end forces into ``out`` (N, 3, B), which is zeroed first."""
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rod_forces(rod_i, rod_j, k, c, rest, damped, x, v, active, out, dx, dy, dz, scale):
+    """Sum every rod's end forces into ``out`` (N, 3, B), which is zeroed first;
+    dx, dy, dz and scale are (B,) work buffers."""
     out[:] = 0.0
     n_batch = x.shape[2]
     # Per rod, two loops over the batch: one reads positions and velocities only, one
     # writes the end forces only. A single loop that did both did not vectorise (its
     # loads and stores could alias); this split is about 1.6x faster at batch 40.
-    dx, dy, dz = np.empty(n_batch), np.empty(n_batch), np.empty(n_batch)
-    scale = np.empty(n_batch)
     for r in range(rod_i.shape[0]):
         i, j = rod_i[r], rod_j[r]
         xi0, xi1, xi2, xj0, xj1, xj2 = x[i, 0], x[i, 1], x[i, 2], x[j, 0], x[j, 1], x[j, 2]
@@ -62,7 +63,7 @@ def _rod_forces(rod_i, rod_j, k, c, rest, damped, x, v, active, out):
             oj2[b] -= fz
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _to_accelerations(out, inv_m, gravity, drag, v):
     """out <- out / m + g - drag v on free nodes (inv_m and gravity are 0 on fixed ones)."""
     n_nodes, _, n_batch = out.shape
@@ -70,6 +71,39 @@ def _to_accelerations(out, inv_m, gravity, drag, v):
         for a in range(3):
             for b in range(n_batch):
                 out[n, a, b] = out[n, a, b] * inv_m[n] + gravity[n, a] - drag[n] * v[n, a, b]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _advance(n_steps, dt, rods, k, c, rest, damped, inv_m, gravity, drag, x, v, active, acc,
+             dx, dy, dz, scale):
+    """``n_steps`` kick-drift-kick steps under one control, in place on x, v and acc; the
+    same operations, in the same order, as the loop of :func:`simulate_batch`."""
+    half = 0.5 * dt
+    xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
+    for _ in range(n_steps):
+        for n in range(vf.size):
+            vf[n] += af[n] * half
+        for n in range(xf.size):
+            xf[n] += vf[n] * dt
+        _rod_forces(rods[0], rods[1], k, c, rest, damped, x, v, active, acc, dx, dy, dz, scale)
+        _to_accelerations(acc, inv_m, gravity, drag, v)
+        for n in range(vf.size):
+            vf[n] += af[n] * half
+
+
+def padded_batch(batch: int) -> int:
+    """The batch width to run ``batch`` trunks at: from 12 up, a multiple of 8 and at least 24.
+
+    Why: the compiled loops over the batch take their vectorised path only from 24 members
+    on (8 lanes, 3 interleaved); below that they run scalar at about 6 us per reach-step,
+    against 2.5-4 us vectorised. Measured per step: 20 members 120 us, 24 members 85 us,
+    40 members 97 us; under 12 members padding to 24 costs more than it saves. Padded
+    members are copies and are dropped; the scalar and vector paths round alike, so no
+    member's result depends on the padding.
+    """
+    if batch < 12:
+        return batch
+    return max(24, -(-batch // 8) * 8)
 
 
 class BatchKernel:
@@ -85,8 +119,7 @@ class BatchKernel:
         self.c = np.ascontiguousarray(np.broadcast_to(c, (n_rods, batch)), dtype=float)
         self.damped = bool(np.any(self.c))
         self.rest = np.ascontiguousarray(system.rest_length_m, dtype=float)
-        self.rod_i = np.ascontiguousarray(system.rods[:, 0], dtype=np.int64)
-        self.rod_j = np.ascontiguousarray(system.rods[:, 1], dtype=np.int64)
+        self.rods = np.ascontiguousarray(system.rods.T, dtype=np.int64)  # (2, R): ends i, j
         inv_m = system.inverse_mass_free
         free = (inv_m > 0).astype(float)
         self.inv_m = inv_m
@@ -94,12 +127,36 @@ class BatchKernel:
         self.drag = system.drag_per_s * free
         self.volumes = system.volumes
         self._out = np.empty((system.n_nodes, 3, batch))
+        self._work = tuple(np.empty(batch) for _ in range(4))
 
     def __call__(self, x: np.ndarray, v: np.ndarray, active: np.ndarray) -> np.ndarray:
         out = self._out
-        _rod_forces(self.rod_i, self.rod_j, self.k, self.c, self.rest, self.damped,
-                    x, v, active, out)
+        _rod_forces(self.rods[0], self.rods[1], self.k, self.c, self.rest, self.damped,
+                    x, v, active, out, *self._work)
         if self.volumes is not None:
             out += pressure_forces(self.volumes, x)
         _to_accelerations(out, self.inv_m, self.gravity, self.drag, v)
         return out
+
+    def advance(self, x: np.ndarray, v: np.ndarray, acc: np.ndarray, active: np.ndarray,
+                n_steps: int, dt: float) -> np.ndarray:
+        """Velocity Verlet for ``n_steps`` steps of ``dt`` under constant active tensions,
+        in place on x and v; ``acc`` holds the accelerations at the start (this kernel's
+        buffer, as returned by a call) and the returned array those at the end.
+
+        Compiled as one loop; a system with the hydrostatic term (sparse products the
+        compiled code does not do) takes the same steps in Python."""
+        if acc is not self._out:
+            self._out[...] = acc
+        if self.volumes is None:
+            _advance(n_steps, dt, self.rods, self.k, self.c, self.rest, self.damped, self.inv_m,
+                     self.gravity, self.drag, x, v, active, self._out, *self._work)
+            return self._out
+        half = 0.5 * dt
+        kick = np.empty_like(v)
+        for _ in range(n_steps):
+            v += np.multiply(self._out, half, out=kick)
+            x += np.multiply(v, dt, out=kick)
+            self(x, v, active)
+            v += np.multiply(self._out, half, out=kick)
+        return self._out

@@ -2,7 +2,9 @@
 
 Contract: :func:`static_equilibrium` solves F_rods(x) + m g = 0 on the free nodes for
 constant active tensions by Newton's method with the exact tangent stiffness and load
-stepping (gravity and active tensions ramped together), and raises if it fails to converge.
+stepping (gravity and active tensions ramped together), and raises if it fails to converge;
+its forces and tangent are the compiled ones of :mod:`datagen.elephant.static_kernel`
+(bit-identical to the readable ones in ``rods.py``).
 :func:`natural_frequencies_hz` linearises about a configuration (material plus geometric
 stiffness) and solves K phi = omega^2 M phi on the free DOFs.
 """
@@ -14,11 +16,12 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 
-from datagen.elephant.rods import RodSystem, internal_forces, tangent_stiffness
+from datagen.elephant.rods import RodSystem, tangent_stiffness
+from datagen.elephant.static_kernel import rod_forces, rod_tangent
 
 
 def _residual(system: RodSystem, x, active, load):
-    forces, _ = internal_forces(system, x, None, None if active is None else load * active)
+    forces = rod_forces(system, x, None if active is None else load * active)
     gravity = load * system.node_mass_kg[:, None] * system.gravity_m_s2[None, :]
     return (forces + gravity).reshape(-1)[system.free_dofs]
 
@@ -33,6 +36,14 @@ def _newton_step(K: np.ndarray, residual: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(step)) or np.linalg.norm(K @ step - residual) > 1e-8 * (1 + np.linalg.norm(residual)):
         step = np.linalg.lstsq(K, residual, rcond=1e-12)[0]
     return step
+
+
+def _free_block(K: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """K restricted to the free DOFs; a slice when they are contiguous (the trunk's fixed
+    base section comes first), which is 20x cheaper than fancy indexing."""
+    if free.size and free[-1] - free[0] + 1 == free.size:
+        return K[free[0]:free[-1] + 1, free[0]:free[-1] + 1]
+    return K[np.ix_(free, free)]
 
 
 def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = None,
@@ -58,8 +69,8 @@ def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = 
             norm = np.linalg.norm(res)
             if norm < tol_N * scale:
                 break
-            K = tangent_stiffness(system, x, None if active_tension_N is None else load * active_tension_N)
-            step = _newton_step(K[np.ix_(free, free)], res)
+            K = rod_tangent(system, x, None if active_tension_N is None else load * active_tension_N)
+            step = _newton_step(_free_block(K, free), res)
             # Backtracking keeps Newton from overshooting through a buckled state.
             alpha = 1.0
             while alpha > 1e-3:

@@ -50,11 +50,35 @@ def test_per_member_parameters_match_separate_trunks():
 
 
 def test_a_member_does_not_depend_on_its_batch():
+    # Widths 1 and 5 run the scalar loops, 24 and 40 the vectorised ones (padded_batch).
     trunk = ElephantTrunk(effects=(make_effect("tissue_viscosity", 0.01, model="elephant"),))
-    x, v, active = _state(trunk, 13, seed=2)
-    whole = BatchKernel(trunk.rod_system, 13)(x, v, active)
-    for width in (1, 5):  # narrower than and not a multiple of any vector width
+    x, v, active = _state(trunk, 40, seed=2)
+    kernel = BatchKernel(trunk.rod_system, 40)
+    whole = kernel(x, v, active).copy()
+    for width in (1, 5, 24):
+        cut = slice(3, 3 + width)
         part = BatchKernel(trunk.rod_system, width)(
-            np.ascontiguousarray(x[:, :, 3:3 + width]), np.ascontiguousarray(v[:, :, 3:3 + width]),
-            np.ascontiguousarray(active[:, 3:3 + width]))
-        assert np.array_equal(part, whole[:, :, 3:3 + width])
+            np.ascontiguousarray(x[:, :, cut]), np.ascontiguousarray(v[:, :, cut]),
+            np.ascontiguousarray(active[:, cut]))
+        assert np.array_equal(part, whole[:, :, cut])
+
+
+def test_advance_takes_the_reference_verlet_steps():
+    trunk = ElephantTrunk(effects=(make_effect("tissue_viscosity", 0.002, model="elephant"),))
+    system = trunk.rod_system
+    x, v, active = _state(trunk, 3, seed=3)
+    v *= 0.0
+    dt = 2e-5
+    x_start, xr, vr = x.copy(), x.copy(), v.copy()
+    kernel = BatchKernel(system, 3)
+    acc = kernel.advance(x, v, kernel(x, v, active), active, 50, dt)
+    a = accelerations(system, xr, vr, active)
+    for _ in range(50):  # kick-drift-kick with the half-step velocity in the damping
+        vr = vr + 0.5 * dt * a
+        xr = xr + dt * vr
+        a = accelerations(system, xr, vr, active)
+        vr = vr + 0.5 * dt * a
+    assert np.abs(xr - x_start).max() > 1e-6  # it moved
+    assert np.abs(x - xr).max() <= 1e-12
+    assert np.abs(v - vr).max() <= 1e-9 * np.abs(vr).max()
+    assert np.abs(acc - a).max() <= 1e-10 * np.abs(a).max()
