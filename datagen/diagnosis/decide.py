@@ -4,7 +4,9 @@ An effect counts only if all of these hold (REFERENCE.md, "A diagnosis loop that
 up"), judged on held-out units (whole force levels or trials that took no part in the fit):
 
 - **material**: the refit removes at least ``EXCESS_FRACTION`` of the held-out misfit that
-  noise does not explain, RSS_base - RSS_with >= f (RSS_base - n sigma^2), and
+  noise does not explain, RSS_base - RSS_with >= f (RSS_base - n sigma^2), or what it
+  leaves is within noise, RSS_with / sigma^2 - n <= ``NOISE_SD_MULTIPLE`` sqrt(2 n) (two
+  standard deviations of a chi^2 with n degrees of freedom), and
 - **significant out of sample**: that reduction is large against the noise,
   (RSS_base - RSS_with) / sigma^2 >= ``MIN_HELDOUT_CHI2_DROP`` (a 5-sigma likelihood-ratio
   gain on data the fit never saw; on null data it is a chi^2-sized number of order 1);
@@ -13,16 +15,32 @@ up"), judged on held-out units (whole force levels or trials that took no part i
 
 Judging the share of the *excess* over noise (rather than the raw held-out error, which
 noise floors) keeps a weak but real effect detectable at high noise, while the chi^2 drop
-keeps noise from passing as a share of nothing. AICc is reported, not decisive: on long,
+keeps noise from passing as a share of nothing. The share alone asks too much where the
+excess is itself of the size of the chi^2's own scatter: on two held-out elephant reaches
+(about 12 000 values) a planted gradient of 0.25 at 6 mm lowered the held-out chi^2 by 37
+out of an excess of 160, when the scatter of that excess is 155; what the refit left was
+noise, yet the share said 27 %. Hence the second way to be material. On null data the
+held-out drops were -1.5 to 0, so the chi^2 drop still guards against false alarms. AICc is reported, not decisive: on long,
 correlated series a small AIC gain appears with no real effect.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 EXCESS_FRACTION = 0.5
 MIN_HELDOUT_CHI2_DROP = 25.0
+NOISE_SD_MULTIPLE = 2.0
+RULE = {
+    "excess_fraction": EXCESS_FRACTION,
+    "min_heldout_chi2_drop": MIN_HELDOUT_CHI2_DROP,
+    "noise_sd_multiple": NOISE_SD_MULTIPLE,
+    "requires": ["removes >= excess_fraction of the held-out misfit beyond noise, or leaves a "
+                 "held-out chi^2 within noise_sd_multiple * sqrt(2 n) of n",
+                 "held-out chi^2 drop >= min_heldout_chi2_drop",
+                 "strength inside the allowed range", "95% interval excludes 0"],
+}
 
 
 @dataclass(frozen=True)
@@ -31,6 +49,7 @@ class Decision:
     heldout_reduction: float  # 1 - heldout_error_with / heldout_error_baseline
     excess_explained: float  # share of the held-out misfit beyond noise that the effect removes
     heldout_chi2_drop: float  # (RSS_base - RSS_with) / sigma^2 on held-out units
+    heldout_chi2_left: float  # RSS_with / sigma^2 - n: the held-out misfit beyond noise left
     reasons: tuple[str, ...]  # why it was rejected (empty when accepted)
 
 
@@ -51,9 +70,12 @@ def decide(
     share = drop / excess
     chi2_drop = drop / sigma**2
     reduction = 1.0 - (heldout_rss_with / heldout_rss_base) ** 0.5 if heldout_rss_base > 0 else 0.0
+    left = heldout_rss_with / sigma**2 - n_heldout
+    noise_band = NOISE_SD_MULTIPLE * math.sqrt(2.0 * n_heldout)
     reasons = []
-    if share < EXCESS_FRACTION:
-        reasons.append(f"explains {max(share, 0):.0%} < {EXCESS_FRACTION:.0%} of the held-out misfit beyond noise")
+    if share < EXCESS_FRACTION and left > noise_band:
+        reasons.append(f"explains {max(share, 0):.0%} < {EXCESS_FRACTION:.0%} of the held-out misfit beyond "
+                       f"noise and leaves {left:.0f} chi^2 beyond noise (> {noise_band:.0f})")
     if chi2_drop < MIN_HELDOUT_CHI2_DROP:
         reasons.append(f"held-out chi^2 falls by {chi2_drop:.1f} < {MIN_HELDOUT_CHI2_DROP:g}")
     lo, hi = allowed
@@ -61,4 +83,4 @@ def decide(
         reasons.append(f"strength {strength:.4g} outside the physical range ({lo}, {hi})")
     if ci95[0] <= 0.0 <= ci95[1]:
         reasons.append(f"95% interval [{ci95[0]:.3g}, {ci95[1]:.3g}] contains 0")
-    return Decision(not reasons, reduction, float(share), float(chi2_drop), tuple(reasons))
+    return Decision(not reasons, reduction, float(share), float(chi2_drop), float(left), tuple(reasons))

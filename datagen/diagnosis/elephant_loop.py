@@ -36,7 +36,7 @@ from functools import lru_cache
 import numpy as np
 from tqdm import tqdm
 
-from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
+from datagen.diagnosis.decide import RULE, decide
 from datagen.diagnosis.elephant_fit import (EffectProblem, best_start, fit_programmes, fit_strengths,
                                             linearise, profiled_numbers, strength_information)
 from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches, simulate_centres
@@ -295,6 +295,7 @@ def _run(trials, add, progress) -> dict:
             "delta_aicc": (err["rss_m2"] - baseline["rss_m2"]) / sigma**2 + 2.0,
             "heldout_excess_explained": decision.excess_explained,
             "heldout_chi2_drop": decision.heldout_chi2_drop,
+            "heldout_chi2_left": decision.heldout_chi2_left,
             "accepted": decision.accepted, "rejected_because": list(decision.reasons),
             "refit_stopped_behind": refit.stopped_behind,
         })
@@ -328,10 +329,6 @@ def _run(trials, add, progress) -> dict:
         "force_model": "reaching synergy: nine numbers per trial, fitted by forward simulation "
                        "(datagen.elephant.synergy)",
         "n_simulations": int(RUNS["reaches"] - runs_before),
-        "decision_rule": {
-            "excess_fraction": EXCESS_FRACTION, "min_heldout_chi2_drop": MIN_HELDOUT_CHI2_DROP,
-            "requires": ["removes >= excess_fraction of the held-out misfit beyond noise",
-                         "held-out chi^2 drop >= min_heldout_chi2_drop",
-                         "strength inside the allowed range", "95% interval excludes 0"]},
+        "decision_rule": RULE,
         "_curves": curves_out,
     }

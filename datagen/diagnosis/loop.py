@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from datagen.diagnosis.adapter import DiagnosisModel
-from datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, decide
+from datagen.diagnosis.decide import RULE, decide
 from datagen.diagnosis.fitting import FitProblem, block_robust_stderr, evaluate, fit
 from datagen.diagnosis.lockstep import fit_lockstep
 from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
@@ -187,6 +187,7 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
             "delta_aicc": result.aicc - base.aicc,
             "heldout_excess_explained": decision.excess_explained,
             "heldout_chi2_drop": decision.heldout_chi2_drop,
+            "heldout_chi2_left": decision.heldout_chi2_left,
             "accepted": decision.accepted,
             "rejected_because": list(decision.reasons),
         })
@@ -219,12 +220,6 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
         "ranking": ranking,
         "missing_effect": missing,
         "with_effect": with_effect,
-        "decision_rule": {
-            "excess_fraction": EXCESS_FRACTION,
-            "min_heldout_chi2_drop": MIN_HELDOUT_CHI2_DROP,
-            "requires": ["removes >= excess_fraction of the held-out misfit beyond noise",
-                         "held-out chi^2 drop >= min_heldout_chi2_drop",
-                         "strength inside the allowed range", "95% interval excludes 0"],
-        },
+        "decision_rule": RULE,
         "_curves": curves,
     }

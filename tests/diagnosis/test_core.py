@@ -76,6 +76,21 @@ def test_decision_requires_every_condition():
     assert not decide(10 * floor, 1.1 * floor, **{**ok, "strength": 0.0}).accepted
 
 
+def test_an_excess_of_the_size_of_the_noise_need_not_be_halved():
+    # 12 000 held-out values: a chi^2 of pure noise scatters by sqrt(2 n) = 155 about n.
+    n, sigma = 12_000, 6e-3
+    ok = dict(n_heldout=n, sigma=sigma, strength=0.24, ci95=(0.21, 0.27), allowed=(0, 1))
+    chi2 = lambda value: value * sigma**2  # noqa: E731  (RSS from a chi^2)
+    # The planted-gradient case: excess 160, drop 37, what is left (123) is within 2 sd (310).
+    weak = decide(chi2(n + 160), chi2(n + 123), **ok)
+    assert weak.accepted and weak.excess_explained < 0.5
+    assert weak.heldout_chi2_left == pytest.approx(123)
+    # The same drop leaving 500 beyond noise (more than 2 sd): not material.
+    assert not decide(chi2(n + 537), chi2(n + 500), **ok).accepted
+    # Within noise but a drop of 20 < 25: not significant.
+    assert not decide(chi2(n + 160), chi2(n + 140), **ok).accepted
+
+
 def test_noise_estimate_from_second_differences():
     rng = np.random.default_rng(2)
     t = np.arange(4000) / 2000.0
