@@ -164,20 +164,23 @@ def trunk_volume(positions_m, nodes_per_section: int = 5) -> np.ndarray:
     sec = x.reshape(x.shape[:-2] + (-1, nodes_per_section, 3))
     centre, ring = sec[..., 0, :], sec[..., 1:, :]
     ring_next = np.roll(ring, -1, axis=-2)
+    # All segments at once, (..., segment, face, xyz); the reference point of each is its
+    # base centre, so the base fan adds nothing.
+    p = centre[..., :-1, None, :]
+    top = centre[..., 1:, None, :]
+    lo, lo_n = ring[..., :-1, :, :], ring_next[..., :-1, :, :]
+    hi, hi_n = ring[..., 1:, :, :], ring_next[..., 1:, :, :]
+    mid = 0.25 * (lo + lo_n + hi + hi_n)
+    signed = _tetrahedron(top, hi, hi_n, p)
+    for a, b in ((lo, lo_n), (lo_n, hi_n), (hi_n, hi), (hi, lo)):
+        signed = signed + _tetrahedron(mid, a, b, p)
+    return np.sum(np.abs(np.sum(signed, axis=-1)), axis=-1)
 
-    def tet(a, b, c, p):
-        return np.sum(np.cross(b - a, c - a) * (p - a), axis=-1) / 6.0
 
-    volume = 0.0
-    for k in range(sec.shape[-3] - 1):
-        # Reference point: this segment's base centre, so the base fan adds nothing.
-        p = np.broadcast_to(centre[..., k, None, :], ring[..., k, :, :].shape)
-        lo, lo_n = ring[..., k, :, :], ring_next[..., k, :, :]
-        hi, hi_n = ring[..., k + 1, :, :], ring_next[..., k + 1, :, :]
-        top = np.broadcast_to(centre[..., k + 1, None, :], hi.shape)
-        signed = tet(top, hi, hi_n, p)
-        mid = 0.25 * (lo + lo_n + hi + hi_n)
-        for a, b in ((lo, lo_n), (lo_n, hi_n), (hi_n, hi), (hi, lo)):
-            signed = signed + tet(mid, a, b, p)
-        volume = volume + np.abs(np.sum(signed, axis=-1))
-    return volume
+def _tetrahedron(a, b, c, p):
+    """Signed volume ((b - a) x (c - a)) . (p - a) / 6, the cross product written out
+    (``np.cross`` on these small trailing axes took most of a sweep's output time)."""
+    u, v, w = b - a, c - a, p - a
+    return ((u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]) * w[..., 0]
+            + (u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]) * w[..., 1]
+            + (u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]) * w[..., 2]) / 6.0
