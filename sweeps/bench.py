@@ -4,7 +4,10 @@
 ``run(quick) -> dict``. Each figure is the median wall time over repeats of a whole
 ``run_sweep`` (sampling, simulation, atomic shard writes, dataset card) into a fresh
 directory; the engines take turns, round after round, in this process, and their content
-hashes on one shared definition must agree. Human samples are subjects with 3 force levels each, T8 series
+hashes on one shared definition must agree. Two phases: 1 worker against the pool with no
+cluster running (the scaling and the rates), then the pool against Dask with the
+``LocalCluster`` up (the Dask ratio), so that neither comparison carries the other's
+background. Human samples are subjects with 3 force levels each, T8 series
 kept (2 s at 2 kHz, the model's calibration not called, the sweep's default
 ``modal_solver = "population_basis"``); elephant samples are one 2 s reach each on the
 uniform 1e6 Pa trunk. Scaling efficiency is (t_1 / t_2) / 2. The 1-minute load average is
@@ -94,7 +97,7 @@ def _interleaved_runs(text: str, n: int, shard: int, repeats: int, root: Path, e
     """Per engine, the median wall and CPU seconds of whole sweeps, and the wall seconds of
     every timed round.
 
-    Engines take turns within every round (1 worker, pool, Dask, then again), so a change in
+    Engines take turns within every round (say 1 worker, the pool, then again), so a change in
     the machine's other load during the bench hits each of them alike instead of whichever
     happened to run last; round 0 is an untimed warm-up (imports, first-call caches, Dask
     workers loading the model code and building the population basis). Every run draws its
@@ -167,12 +170,12 @@ def human_physics_ms(n: int = 32) -> dict:
             "physics_per_subject_ms": reduced + simulate + identify, "n_subjects": n}
 
 
-def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
-    root = root / name
-    root.mkdir()
-    timed = _interleaved_runs(text, n, shard, repeats, root, {
-        "serial": {"workers": 1}, "pool": {"workers": 2}, "dask": {"scheduler": cluster.scheduler_address}})
-    (t1, cpu1, w1), (t2, cpu2, w2), (td, _, wd) = timed["serial"], timed["pool"], timed["dask"]
+def _model_figures(local: dict, beside_dask: dict, n: int, shard: int, repeats: int, same: bool) -> dict:
+    """Figures of one model from its two interleaved phases: 1 worker against the pool with
+    no cluster running (``local``), and the pool against Dask with the cluster up
+    (``beside_dask``)."""
+    (t1, cpu1, w1), (t2, cpu2, w2) = local["serial"], local["pool"]
+    (tp, _, wp), (td, _, wd) = beside_dask["pool"], beside_dask["dask"]
     return {
         # CPU seconds per sample do not depend on other load; 2 / cpu is what two idle
         # cores would give at perfect scaling.
@@ -180,18 +183,19 @@ def _model_figures(name, text, n, shard, repeats, root, cluster) -> dict:
         "cpu_seconds_per_sample_pool_2_workers": cpu2 / n,
         "n_samples": n, "shard_size": shard, "repeats": repeats,
         "seconds_1_worker": t1, "seconds_pool_2_workers": t2, "seconds_dask_2_workers": td,
+        "seconds_pool_2_workers_beside_dask": tp,
         "samples_per_s_1_worker": n / t1, "samples_per_s_pool_2_workers": n / t2,
         "samples_per_s_dask_2_workers": n / td,
         "scaling_efficiency_1_to_2": (t1 / t2) / 2.0,
         # What the pool costs in CPU on top of the work: the efficiency two otherwise idle
         # cores would allow (before any tail imbalance), whatever else loads this machine.
         "scaling_efficiency_from_cpu_time": cpu1 / cpu2,
-        "dask_vs_pool_time_ratio": td / t2,
+        "dask_vs_pool_time_ratio": td / tp,
         # The same two figures round by round (each round's engines ran back to back): their
         # spread is how far the machine's other load moves them.
         "scaling_efficiency_per_round": [(a / b) / 2.0 for a, b in zip(w1, w2)],
-        "dask_vs_pool_time_ratio_per_round": [a / b for a, b in zip(wd, w2)],
-        "same_content_sha256_all_engines": _same_data_on_every_engine(text, root, cluster),
+        "dask_vs_pool_time_ratio_per_round": [a / b for a, b in zip(wd, wp)],
+        "same_content_sha256_all_engines": same,
     }
 
 
@@ -224,6 +228,11 @@ def parquet_write(quick: bool) -> dict:
             "seconds": seconds, "MB_per_s": raw_mb / seconds}
 
 
+def _fresh(path: Path) -> Path:
+    path.mkdir(parents=True)
+    return path
+
+
 def _autogroup() -> bool | None:
     try:
         return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1"
@@ -237,26 +246,38 @@ def run(quick: bool = True) -> dict:
     # Enough samples that pool and cluster start-up and per-shard overhead are amortised
     # (with 512 subjects a run lasts 4-5 s and the scaling moved by 0.15 between runs);
     # sixteen human shards (eight per worker) keep the tail short.
-    # Elephant runs are short (about 5 s in one worker for 96 reaches), so the full bench
-    # uses 192 reaches and five rounds: with 96 and three, the scaling moved 0.75-0.89 between
-    # runs an hour apart.
-    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 192, 3)
+    # Elephant runs are short (about 4 s in one worker for 192 reaches with the compiled rod
+    # model), so the full bench uses 384 reaches and five rounds: with 96 and three, the
+    # scaling moved 0.75-0.89 between runs an hour apart.
+    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 384, 3)
     elephant_repeats = repeats if quick else 5
+    # Reaches batch within a shard, so shards are few (24 reaches each in the full bench,
+    # eight per worker); with two shards the Dask scheduler at times ran both on one worker.
+    models = {"human": (HUMAN, n_human, max(1, n_human // (8 if quick else 16)), repeats),
+              "elephant": (ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 16)),
+                           elephant_repeats)}
     load_before = os.getloadavg()[0]
     physics = human_physics_ms(16 if quick else 64)
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp, LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address="127.0.0.1:0", silence_logs=40,
-    ) as cluster:
-        cluster_start_s = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        human = _model_figures("human", HUMAN, n_human, max(1, n_human // (8 if quick else 16)), repeats,
-                               root, cluster)
-        # Reaches batch within a shard, so shards are few (24 reaches each in the full
-        # bench); with two shards the Dask scheduler at times ran both on one worker.
-        elephant = _model_figures("elephant", ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 8)),
-                                  elephant_repeats, root, cluster)
+        # Phase 1, no cluster running: an idle LocalCluster is five processes whose event
+        # loops, heartbeats and profilers took 10-13 % from a 2-worker pool of rod-model
+        # shards (scaling 0.74-0.76 beside one, 0.85 without), which is not the pool's cost.
+        local = {name: _interleaved_runs(text, n, shard, reps, _fresh(root / name / "local"),
+                                         {"serial": {"workers": 1}, "pool": {"workers": 2}})
+                 for name, (text, n, shard, reps) in models.items()}
+        # Phase 2, the cluster up: Dask against the pool under the same background.
+        start = time.perf_counter()
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address="127.0.0.1:0", silence_logs=40) as cluster:
+            cluster_start_s = time.perf_counter() - start
+            engines = {"pool": {"workers": 2}, "dask": {"scheduler": cluster.scheduler_address}}
+            figures = {}
+            for name, (text, n, shard, reps) in models.items():
+                beside = _interleaved_runs(text, n, shard, reps, _fresh(root / name / "dask"), engines)
+                same = _same_data_on_every_engine(text, root / name, cluster)
+                figures[name] = _model_figures(local[name], beside, n, shard, reps, same)
+    human, elephant = figures["human"], figures["elephant"]
     return {
         "sweep_throughput": {
             "human_subjects_per_s_2_workers": human["samples_per_s_pool_2_workers"],
