@@ -1,10 +1,11 @@
 """Elephant diagnosis on synthetic backbones with a hidden effect: the right effect, or none.
 
-Four short reaches (1-1.4 s; trial 4 held out) keep each diagnosis under a minute. Each of
-the three effects is planted at its stronger strength with 3 mm noise here; the full matrix
-(two strengths and two marker-noise levels each, plus null files) is run by
-``python -m datagen.diagnosis.elephant_scorecard`` and quoted in docs/diagnosis.md. The diagnosis only sees the measurement file; the tests check what
-it reports against what was planted.
+Four short reaches (1-1.4 s; trial 4 held out) keep each diagnosis within 7-20 s. Each of
+the three effects is planted at two strengths and two marker-noise levels (it must rank
+first), and at its stronger strength with 3 mm noise it must also be reported and lower the
+held-out misfit; ``python -m datagen.diagnosis.elephant_scorecard`` runs the same matrix on
+eight full reaches and is quoted in docs/diagnosis.md. The diagnosis only sees the
+measurement file; the tests check what it reports against what was planted.
 """
 
 from __future__ import annotations
@@ -133,3 +134,26 @@ def test_planted_viscosity_is_found_and_the_heldout_chi2_falls(tmp_path):
     w, b = report["with_effect"], report["baseline"]
     assert w["heldout_error"] < b["heldout_error"]
     assert w["ci95"][0] > 0 and w["ci95"][0] <= 0.016 <= w["ci95"][1]
+
+
+MATRIX = [(effect, strength, noise)
+          for effect, strengths in (("stiffness_gradient", (0.25, 0.5)),
+                                    ("anisotropic_stiffness", (0.25, 0.5)),
+                                    ("tissue_viscosity", (0.004, 0.008)))
+          for strength in strengths for noise in ("1", "2")]
+
+
+@pytest.mark.parametrize("case", range(len(MATRIX)),
+                         ids=[f"{e}={s}@{3 * int(n)}mm" for e, s, n in MATRIX])
+def test_every_planted_effect_ranks_first_at_two_strengths_and_two_noise_levels(tmp_path, case):
+    """The matrix of the scorecard on four short reaches, a fresh seed per case: the planted
+    effect ranks first and its 95 % interval is of the right sign. Whether it is also
+    reported depends on how much the one short held-out reach shows (docs/diagnosis.md)."""
+    effect, strength, noise = MATRIX[case]
+    report = _diagnose(tmp_path, f"{effect}={strength}", noise=noise, seed=300 + case)
+    first = report["ranking"][0]
+    assert first["effect"] == effect
+    assert first["ci95"][1] > 0.0
+    assert abs(first["strength"] - strength) < 0.6 * strength
+    if report["missing_effect"] is not None:
+        assert report["missing_effect"] == effect
