@@ -35,9 +35,9 @@ class MeasuredTrial:
 
 
 # A group is split over the workers only when each part gets this many rows: narrower
-# batches run the kernel's scalar loops (datagen.elephant.kernel.padded_batch), and two
-# halves of a 30-row group cost more than the whole on one core. The 8-reach diagnosis
-# took 54 s with a floor of 4 rows, 41 s with 12 and 39 s with 24.
+# batches run the kernel's scalar loops or are padded (datagen.elephant.kernel.padded_batch),
+# so halves cost more CPU than the whole. The 8-reach diagnosis loop (2 workers, without the
+# report) took 54 s with a floor of 4 rows, 41 s with 12 and 39 s with 24.
 MIN_ROWS_PER_PART = 24
 RUNS = {"reaches": 0}  # reaches simulated so far in this process (for reports and benches)
 _POOL: dict = {"executor": None, "workers": 1}

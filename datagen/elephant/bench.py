@@ -49,6 +49,7 @@ def _forward(quick: bool) -> dict:
     first = simulate_batch(trunk, programme, 1.0 / 100)  # equilibrium start, reused below
     x0 = first.positions_m[0, 0]
     batch_big = np.repeat(programme, big, axis=0)
+    simulate_batch(trunk, batch_big, 1.0 / 100, initial_positions_m=x0)  # compiled-code warm-up
     repeats = 1 if quick else 3
     t_one = _median_time(lambda: simulate_batch(trunk, programme, duration, initial_positions_m=x0),
                          repeats, "one")

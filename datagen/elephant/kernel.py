@@ -94,8 +94,8 @@ def _advance(n_steps, dt, rods, k, c, rest, damped, inv_m, gravity, drag, x, v, 
 def padded_batch(batch: int) -> int:
     """The batch width to run ``batch`` trunks at: from 12 up, a multiple of 8 and at least 24.
 
-    Why: the compiled loops over the batch take their vectorised path only from 24 members
-    on (8 lanes, 3 interleaved); below that they run scalar at about 6 us per reach-step,
+    Why: measured, the compiled loops over the batch run fast only from 24 members on
+    (presumably their vectorised path); below that they take about 6 us per reach-step,
     against 2.5-4 us vectorised. Measured per step: 20 members 120 us, 24 members 85 us,
     40 members 97 us; under 12 members padding to 24 costs more than it saves. Padded
     members are copies and are dropped; the scalar and vector paths round alike, so no
@@ -115,8 +115,10 @@ class BatchKernel:
         k, c = system.stiffness_N_m[:, None], system.damping_N_s_m[:, None]
         if per_member is not None:
             k, c = (np.asarray(a, dtype=float) for a in per_member)
-        self.k = np.ascontiguousarray(np.broadcast_to(k, (n_rods, batch)), dtype=float)
-        self.c = np.ascontiguousarray(np.broadcast_to(c, (n_rods, batch)), dtype=float)
+        # Always writable copies: a read-only view (what broadcasting gives at batch 1) is
+        # another type to numba, and each type is compiled on its own.
+        self.k = np.array(np.broadcast_to(k, (n_rods, batch)), dtype=float, order="C")
+        self.c = np.array(np.broadcast_to(c, (n_rods, batch)), dtype=float, order="C")
         self.damped = bool(np.any(self.c))
         self.rest = np.ascontiguousarray(system.rest_length_m, dtype=float)
         self.rods = np.ascontiguousarray(system.rods.T, dtype=np.int64)  # (2, R): ends i, j

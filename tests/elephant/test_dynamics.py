@@ -94,3 +94,20 @@ def test_batch_of_different_trunks_matches_separate_runs(reach):
     for b, trunk in enumerate((stiff, soft)):
         alone = simulate_batch(trunk, reach, 0.1, dt_s=dt)
         assert np.allclose(both.positions_m[b], alone.positions_m[0], atol=1e-12)
+
+
+def test_a_padded_batch_matches_separate_runs(reach):
+    # 13 members run padded to 24 (kernel.padded_batch), each on its own trunk and programme.
+    from datagen.effects.base import make_effect
+    from datagen.elephant.kernel import padded_batch
+
+    assert padded_batch(13) == 24
+    trunks = [ElephantTrunk(effects=(make_effect("stiffness_gradient", 0.03 * k),)) for k in range(13)]
+    programmes = reach * np.linspace(0.5, 1.5, 13)[:, None, None, None]
+    dt = min(default_time_step(t) for t in trunks)
+    batch = simulate_batch(trunks, programmes, 0.05, dt_s=dt)
+    assert batch.positions_m.shape[0] == 13
+    for b in (0, 6, 12):
+        alone = simulate_batch(trunks[b], programmes[b:b + 1], 0.05, dt_s=dt)
+        assert np.array_equal(batch.positions_m[b], alone.positions_m[0])
+        assert np.array_equal(batch.active_tension_N[b], alone.active_tension_N[0])
