@@ -61,7 +61,7 @@ def parallel_reaches(workers: int):
 def _run_group(trunks, programmes, duration_s, dt_s):
     trunk = trunks if len(set(map(id, trunks))) > 1 else trunks[0]
     with single_thread_blas():
-        return simulate_batch(trunk, programmes, duration_s, dt_s=dt_s).centres_m
+        return simulate_batch(trunk, programmes, duration_s, dt_s=dt_s, record_velocities=False).centres_m
 
 
 def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarray,

@@ -43,9 +43,15 @@ class BatchTrajectory:
 
     t_s: np.ndarray  # (n_t,)
     positions_m: np.ndarray  # (B, n_t, N, 3)
-    velocities_m_s: np.ndarray  # (B, n_t, N, 3)
-    active_tension_N: np.ndarray  # (B, n_t, R) applied at each recorded instant
+    velocities_m_s: np.ndarray | None  # (B, n_t, N, 3); None when not recorded
     dt_s: float
+    controls_N: np.ndarray  # (B, n_ctrl, R) active tensions per control interval
+    record_control: np.ndarray  # (n_t,) index of the control applied at each record
+
+    @property
+    def active_tension_N(self) -> np.ndarray:
+        """(B, n_t, R): the active tensions applied at each recorded instant."""
+        return self.controls_N[:, self.record_control]
 
     @property
     def centres_m(self) -> np.ndarray:
@@ -121,12 +127,15 @@ def simulate_batch(
     initial_positions_m: np.ndarray | None = None,
     initial_velocities_m_s: np.ndarray | None = None,
     progress: bool = False,
+    record_velocities: bool = True,
 ) -> BatchTrajectory:
     """Simulate B trunks for ``duration_s`` seconds; see the module docstring.
 
     ``trunk`` may be one model for the whole batch or a sequence of B models that share
     the geometry (for example one per effect strength of a sweep): their stiffness and
     damping then differ per batch member and the step is the smallest stable one.
+    ``record_velocities=False`` leaves ``velocities_m_s`` None (one large array fewer for
+    callers that use positions only).
     """
     n_given = None if isinstance(trunk, ElephantTrunk) else len(trunk)
     trunks = _as_trunks(trunk, None)
@@ -166,13 +175,19 @@ def simulate_batch(
     # Internal layout (node, xyz, batch): rod end gathers are contiguous row takes.
     x = np.ascontiguousarray(np.transpose(x0[pad], (1, 2, 0)))  # writable copies
     v = np.ascontiguousarray(np.transpose(v0[pad], (1, 2, 0)))
-    ctrl_T = np.ascontiguousarray(np.transpose(controls[pad], (1, 2, 0)))  # (n_ctrl, R, B)
+    # (n_ctrl, R, B), filled in place: large per-call arrays are kept few, because a Dask
+    # worker (MALLOC_TRIM_THRESHOLD_ set) maps and first-touches every one of them afresh.
+    ctrl_T = np.empty((n_ctrl, controls.shape[2], pad.size))
+    ctrl_T[..., :batch] = np.transpose(controls, (1, 2, 0))
+    ctrl_T[..., batch:] = controls[-1][..., None]  # padding: copies of the last member
 
     n_rec = n_steps // steps_per_record + 1
     rec_x = np.empty((n_rec, trunk.n_nodes, 3, pad.size))
-    rec_v = np.empty_like(rec_x)
+    rec_v = np.empty_like(rec_x) if record_velocities else None
     rec_tension_idx = np.empty(n_rec, dtype=np.int64)
-    rec_x[0], rec_v[0], rec_tension_idx[0] = x, v, 0
+    rec_x[0], rec_tension_idx[0] = x, 0
+    if rec_v is not None:
+        rec_v[0] = v
 
     per_member = None
     if len(trunks) > 1:
@@ -198,14 +213,17 @@ def simulate_batch(
             acc = accelerations(x, v, ctrl_T[next_ctrl])
         if step % steps_per_record == 0:
             r = step // steps_per_record
-            rec_x[r], rec_v[r] = x, v
+            rec_x[r] = x
+            if rec_v is not None:
+                rec_v[r] = v
             rec_tension_idx[r] = next_ctrl
     bar.close()
     t = np.arange(n_rec) * steps_per_record * dt
     return BatchTrajectory(
         t_s=t,
         positions_m=np.transpose(rec_x[..., :batch], (3, 0, 1, 2)),
-        velocities_m_s=np.transpose(rec_v[..., :batch], (3, 0, 1, 2)),
-        active_tension_N=np.transpose(ctrl_T[rec_tension_idx][..., :batch], (2, 0, 1)),
+        velocities_m_s=None if rec_v is None else np.transpose(rec_v[..., :batch], (3, 0, 1, 2)),
         dt_s=dt,
+        controls_N=controls,
+        record_control=rec_tension_idx,
     )

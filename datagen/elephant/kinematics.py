@@ -34,6 +34,7 @@ batch). Model output and measured data go through exactly these functions.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from datagen.errors import InputError
 
@@ -157,30 +158,51 @@ def trunk_volume(positions_m, nodes_per_section: int = 5) -> np.ndarray:
     the signed tetrahedra against the segment's first centre sum to its volume.
     """
     x = np.asarray(positions_m, dtype=float)
-    if x.shape[-1] != 3 or x.shape[-2] % nodes_per_section:
+    if x.ndim < 2 or x.shape[-1] != 3 or x.shape[-2] % nodes_per_section:
         raise InputError(f"positions must be (..., 5 * sections, 3), got {x.shape}")
-    if not np.all(np.isfinite(x)):
+    # max and min see a NaN or an inf without a boolean array the size of x
+    if x.size and not (np.isfinite(x.max()) and np.isfinite(x.min())):
         raise InputError("positions contain NaN or inf")
-    sec = x.reshape(x.shape[:-2] + (-1, nodes_per_section, 3))
-    centre, ring = sec[..., 0, :], sec[..., 1:, :]
-    ring_next = np.roll(ring, -1, axis=-2)
-    # All segments at once, (..., segment, face, xyz); the reference point of each is its
-    # base centre, so the base fan adds nothing.
-    p = centre[..., :-1, None, :]
-    top = centre[..., 1:, None, :]
-    lo, lo_n = ring[..., :-1, :, :], ring_next[..., :-1, :, :]
-    hi, hi_n = ring[..., 1:, :, :], ring_next[..., 1:, :, :]
-    mid = 0.25 * (lo + lo_n + hi + hi_n)
-    signed = _tetrahedron(top, hi, hi_n, p)
-    for a, b in ((lo, lo_n), (lo_n, hi_n), (hi_n, hi), (hi, lo)):
-        signed = signed + _tetrahedron(mid, a, b, p)
-    return np.sum(np.abs(np.sum(signed, axis=-1)), axis=-1)
+    frames = np.ascontiguousarray(x.reshape((-1,) + x.shape[-2:]))
+    volumes = _frame_volumes(frames, nodes_per_section).reshape(x.shape[:-2])
+    return volumes[()] if volumes.ndim == 0 else volumes  # one frame: a scalar
 
 
-def _tetrahedron(a, b, c, p):
-    """Signed volume ((b - a) x (c - a)) . (p - a) / 6, the cross product written out
-    (``np.cross`` on these small trailing axes took most of a sweep's output time)."""
-    u, v, w = b - a, c - a, p - a
-    return ((u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]) * w[..., 0]
-            + (u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]) * w[..., 1]
-            + (u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]) * w[..., 2]) / 6.0
+# Compiled: written with numpy arrays of (frame, segment, face, xyz), the volumes of a
+# sweep shard (24 reaches x 201 frames) took as long as its rod dynamics, most of it in
+# allocating and first touching the temporaries.
+@njit(cache=True, nogil=True)
+def _frame_volumes(x, nodes_per_section):
+    n_frames, n_nodes = x.shape[0], x.shape[1]
+    n_sections, n_ring = n_nodes // nodes_per_section, nodes_per_section - 1
+    out = np.empty(n_frames)
+    for f in range(n_frames):
+        total = 0.0
+        for s in range(n_sections - 1):
+            # Reference point: the segment's base centre, so the base fan adds nothing.
+            base, top = s * nodes_per_section, (s + 1) * nodes_per_section
+            segment = 0.0
+            for j in range(n_ring):
+                lo, lo_n = base + 1 + j, base + 1 + (j + 1) % n_ring
+                hi, hi_n = top + 1 + j, top + 1 + (j + 1) % n_ring
+                m0 = 0.25 * (x[f, lo, 0] + x[f, lo_n, 0] + x[f, hi, 0] + x[f, hi_n, 0])
+                m1 = 0.25 * (x[f, lo, 1] + x[f, lo_n, 1] + x[f, hi, 1] + x[f, hi_n, 1])
+                m2 = 0.25 * (x[f, lo, 2] + x[f, lo_n, 2] + x[f, hi, 2] + x[f, hi_n, 2])
+                face = _tetrahedron(x, f, x[f, top, 0], x[f, top, 1], x[f, top, 2], hi, hi_n, base)
+                face += _tetrahedron(x, f, m0, m1, m2, lo, lo_n, base)
+                face += _tetrahedron(x, f, m0, m1, m2, lo_n, hi_n, base)
+                face += _tetrahedron(x, f, m0, m1, m2, hi_n, hi, base)
+                face += _tetrahedron(x, f, m0, m1, m2, hi, lo, base)
+                segment += face
+            total += abs(segment)
+        out[f] = total
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tetrahedron(x, f, a0, a1, a2, b, c, p):
+    """Signed volume ((b - a) x (c - a)) . (p - a) / 6 of point a and nodes b, c, p."""
+    u0, u1, u2 = x[f, b, 0] - a0, x[f, b, 1] - a1, x[f, b, 2] - a2
+    v0, v1, v2 = x[f, c, 0] - a0, x[f, c, 1] - a1, x[f, c, 2] - a2
+    w0, w1, w2 = x[f, p, 0] - a0, x[f, p, 1] - a1, x[f, p, 2] - a2
+    return ((u1 * v2 - u2 * v1) * w0 + (u2 * v0 - u0 * v2) * w1 + (u0 * v1 - u1 * v0) * w2) / 6.0

@@ -239,31 +239,38 @@ class ElephantAdapter(Adapter):
         programmes = np.stack([
             force_programme(*(r[name] for name in FORCE_LISTS), r["reach_duration_s"],
                             task["duration_s"]) for r in rows])
-        # The same tensions simulate_batch derives (the force map is the geometry's); its
-        # start is their first control's equilibrium, here from each trunk's cache.
-        first = trunk.rod_tensions(programmes)[:, 0]
-        start = np.stack([p.equilibrium(tensions) for p, tensions in zip(prepared, first)])
+        # The rod tensions of the programmes, mapped once (the force map is the geometry's,
+        # the same for every trunk); the start is their first control's equilibrium, from
+        # each trunk's cache.
+        tensions = trunk.rod_tensions(programmes)
+        start = np.stack([p.equilibrium(first) for p, first in zip(prepared, tensions[:, 0])])
         one_trunk = all(t is trunk for t in trunks)
-        trajectory = simulate_batch(trunk if one_trunk else trunks, programmes, task["duration_s"],
+        trajectory = simulate_batch(trunk if one_trunk else trunks, None, task["duration_s"],
                                     dt_s=prepared[0].time_step(task["record_hz"]),
-                                    record_hz=task["record_hz"], initial_positions_m=start)
+                                    record_hz=task["record_hz"], rod_tensions_N=tensions,
+                                    initial_positions_m=start, record_velocities=False)
         rest_lengths = prepared[0].rest_segment_lengths_m
         # One contiguous copy: a row of the recorded (time, node, xyz, batch) layout is a
         # strided view, one cache line per number, for every pass over it.
+        # The checks and outputs below make no copy of the positions where every row is
+        # kept (the usual case): a Dask worker maps and first-touches each large array
+        # afresh (MALLOC_TRIM_THRESHOLD_), and such copies had cost it a tenth of a shard.
         positions = np.ascontiguousarray(trajectory.positions_m)  # (B, n_t, N, 3)
         centres = positions[:, :, ::NODES_PER_SECTION]
         results: list = [None] * len(rows)
-        finite = np.isfinite(positions).all(axis=(1, 2, 3))
+        # A NaN makes a row's max NaN, an inf its max or min infinite.
+        highest, lowest = positions.max(axis=(1, 2, 3)), positions.min(axis=(1, 2, 3))
+        finite = np.isfinite(highest) & np.isfinite(lowest)
         for b in np.flatnonzero(~finite):
             results[b] = SimulationUnstable("non-finite node positions")
-        reach = np.abs(positions[finite]).max(axis=(1, 2, 3))
-        for b in np.flatnonzero(finite)[reach > 3.0 * trunk.length_m]:
+        reach = np.maximum(highest, -lowest)
+        for b in np.flatnonzero(finite & (reach > 3.0 * trunk.length_m)):
             results[b] = SimulationUnstable("node positions left 3 trunk lengths (runaway)")
         lo, hi = SEGMENT_STRETCH_LIMITS
         kept = np.flatnonzero([r is None for r in results])
         if not kept.size:
             return results
-        stretch = kinematics.segment_lengths(centres[kept]) / rest_lengths
+        stretch = kinematics.segment_lengths(_rows(centres, kept)) / rest_lengths
         for b, smin, smax in zip(kept, stretch.min(axis=(1, 2)), stretch.max(axis=(1, 2))):
             if smin < lo or smax > hi:
                 results[b] = SimulationUnstable(
@@ -272,12 +279,12 @@ class ElephantAdapter(Adapter):
         ok = np.flatnonzero([r is None for r in results])
         if not ok.size:
             return results
-        tip = kinematics.tip_position(centres[ok])  # (K, n_t, 3)
+        tip = kinematics.tip_position(_rows(centres, ok))  # (K, n_t, 3)
         if outputs["scalars"]:
             final = centres[ok, -1]
             k_alpha, k_beta = kinematics.segment_curvature_components(final)
             lengths = kinematics.segment_lengths(final)
-            volume = kinematics.trunk_volume(positions[ok])
+            volume = kinematics.trunk_volume(_rows(positions, ok))
             volume_change = np.abs(volume / volume[:, :1] - 1.0).max(axis=1)
         for k, b in enumerate(ok):
             out: dict = {"tip_x_m": tip[k, :, 0], "tip_z_m": tip[k, :, 2]}
@@ -295,6 +302,11 @@ class ElephantAdapter(Adapter):
             results[b] = {k_: v for k_, v in out.items()
                           if k_ in outputs["series"] or k_ not in TIP_SERIES}
         return results
+
+
+def _rows(array: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``array[rows]``, without a copy when ``rows`` are all of them in order."""
+    return array if rows.size == len(array) else array[rows]
 
 
 class _Prepared:

@@ -111,3 +111,13 @@ def test_a_padded_batch_matches_separate_runs(reach):
         alone = simulate_batch(trunks[b], programmes[b:b + 1], 0.05, dt_s=dt)
         assert np.array_equal(batch.positions_m[b], alone.positions_m[0])
         assert np.array_equal(batch.active_tension_N[b], alone.active_tension_N[0])
+
+
+def test_positions_alone_are_the_same_numbers(trunk, reach):
+    # record_velocities=False drops one recorded array and changes nothing else; the
+    # recorded tension at record r (every 10 ms) is the control that starts there.
+    full = simulate_batch(trunk, reach, 0.05)
+    lean = simulate_batch(trunk, reach, 0.05, record_velocities=False)
+    assert lean.velocities_m_s is None
+    assert np.array_equal(lean.positions_m, full.positions_m)
+    assert np.array_equal(lean.active_tension_N, trunk.rod_tensions(reach)[:, :6])

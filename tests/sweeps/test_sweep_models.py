@@ -174,7 +174,7 @@ def test_rows_of_different_trunks_batched_equal_rows_run_alone(tmp_path, monkeyp
     calls, simulate = [], dynamics.simulate_batch
 
     def counted(trunk, forces, *args, **kwargs):
-        calls.append(len(forces))
+        calls.append(len(kwargs["rod_tensions_N"]))  # the adapter maps the forces once
         return simulate(trunk, forces, *args, **kwargs)
 
     monkeypatch.setattr(dynamics, "simulate_batch", counted)
