@@ -246,15 +246,15 @@ def run(quick: bool = True) -> dict:
     # Enough samples that pool and cluster start-up and per-shard overhead are amortised
     # (with 512 subjects a run lasts 4-5 s and the scaling moved by 0.15 between runs);
     # sixteen human shards (eight per worker) keep the tail short.
-    # Elephant runs are short (about 4 s in one worker for 192 reaches with the compiled rod
-    # model), so the full bench uses 384 reaches and five rounds: with 96 and three, the
-    # scaling moved 0.75-0.89 between runs an hour apart.
-    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 384, 3)
+    # Elephant runs are short (4.5 s in one worker for 384 reaches once a shard's large
+    # temporaries were gone), so the full bench uses 768 reaches and five rounds: with 384,
+    # the pool's run lasted 2.9 s and its scaling moved 0.68-0.92 between rounds.
+    n_human, n_elephant, repeats = (128, 16, 1) if quick else (1024, 768, 3)
     elephant_repeats = repeats if quick else 5
     # Reaches batch within a shard, so shards are few (24 reaches each in the full bench,
-    # eight per worker); with two shards the Dask scheduler at times ran both on one worker.
+    # sixteen per worker); with two shards the Dask scheduler at times ran both on one worker.
     models = {"human": (HUMAN, n_human, max(1, n_human // (8 if quick else 16)), repeats),
-              "elephant": (ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 16)),
+              "elephant": (ELEPHANT, n_elephant, max(1, n_elephant // (2 if quick else 32)),
                            elephant_repeats)}
     load_before = os.getloadavg()[0]
     physics = human_physics_ms(16 if quick else 64)

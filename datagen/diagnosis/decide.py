@@ -78,9 +78,17 @@ def decide(
                        f"noise and leaves {left:.0f} chi^2 beyond noise (> {noise_band:.0f})")
     if chi2_drop < MIN_HELDOUT_CHI2_DROP:
         reasons.append(f"held-out chi^2 falls by {chi2_drop:.1f} < {MIN_HELDOUT_CHI2_DROP:g}")
+    reasons += estimate_reasons(strength, ci95, allowed)
+    return Decision(not reasons, reduction, float(share), float(chi2_drop), float(left), tuple(reasons))
+
+
+def estimate_reasons(strength: float, ci95: tuple[float, float], allowed: tuple[float, float]) -> list[str]:
+    """Why a fitted strength fails the two criteria that need no held-out data (physical,
+    non-zero); empty when it passes both."""
+    reasons = []
     lo, hi = allowed
     if not lo <= strength <= hi or strength == 0.0:
         reasons.append(f"strength {strength:.4g} outside the physical range ({lo}, {hi})")
     if ci95[0] <= 0.0 <= ci95[1]:
         reasons.append(f"95% interval [{ci95[0]:.3g}, {ci95[1]:.3g}] contains 0")
-    return Decision(not reasons, reduction, float(share), float(chi2_drop), float(left), tuple(reasons))
+    return reasons

@@ -294,14 +294,18 @@ def _joint_proposal(lin, theta: float, numbers: np.ndarray, lam: float, allowed)
     return new_theta, np.clip(x, SYNERGY_LOWER, SYNERGY_UPPER)
 
 
-def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], starts: list[float],
-                  base: ProgrammeFit, sigma_m: float, max_iter: int = 12,
+def fit_strengths(trials: list, problems: list[EffectProblem], starts: list[float],
+                  base: "ProgrammeFit | list[ProgrammeFit]", sigma_m: float, max_iter: int = 12,
                   rtol: float = 1e-4, race_after: int | None = 3,
                   race_margin_chi2: float = 25.0,
                   start_numbers: list | None = None) -> list[StrengthFit]:
     """For each candidate, the joint least squares of its strength and every trial's numbers
     (arrowhead normal equations solved by the Schur complement on the strength, a
     Levenberg-Marquardt damping per candidate), candidates side by side.
+
+    ``trials`` is one list of trials for every candidate, or one list per candidate (all of
+    one length; ``base`` then one baseline fit per candidate): the folds of a
+    cross-validation refit side by side, in one batch per iteration.
 
     Start: the given strength with ``start_numbers[q]`` (default: the baseline's numbers);
     where its runs go unstable, the strength is halved and the numbers reset to the
@@ -321,8 +325,13 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
     is several-fold shorter, so finishing its refit far behind was the costliest part of
     a diagnosis and decided nothing. ``race_after=None`` iterates every candidate to the end.
     """
-    n, m = len(trials), len(problems)
-    xs = [base.numbers.copy() for _ in problems] if start_numbers is None else \
+    m = len(problems)
+    per_problem = [list(t) for t in trials] if trials and isinstance(trials[0], (list, tuple)) else [trials] * m
+    bases = list(base) if isinstance(base, (list, tuple)) else [base] * m
+    n = len(per_problem[0])
+    if any(len(t) != n for t in per_problem) or len(per_problem) != m or len(bases) != m:
+        raise ValueError("one trial list and one baseline per candidate, all lists of one length")
+    xs = [b.numbers.copy() for b in bases] if start_numbers is None else \
         [np.array(x, dtype=float) for x in start_numbers]
     lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
 
@@ -333,7 +342,8 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
         shifted = [(problems[q].trunk_at(th + problems[q].step_at(th)), problems[q].step_at(th)) if f else None
                    for q, th, f in zip(qs, thetas_q, full) for _ in range(n)]
         flags = [f for f in full for _ in range(n)]
-        c, r, J, jt = linearise(trials * len(qs), trunks, np.concatenate(xs_q), shifted, flags)
+        rows_trials = [t for q in qs for t in per_problem[q]]
+        c, r, J, jt = linearise(rows_trials, trunks, np.concatenate(xs_q), shifted, flags)
         return [(c[i * n:(i + 1) * n], r[i * n:(i + 1) * n], J[i * n:(i + 1) * n], jt[i * n:(i + 1) * n])
                 for i in range(len(qs))]
 
@@ -348,7 +358,7 @@ def fit_strengths(trials: list[MeasuredTrial], problems: list[EffectProblem], st
             lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
             if not np.isfinite(rss[q]):
                 thetas[q] *= 0.5
-                xs[q] = base.numbers.copy()
+                xs[q] = bases[q].numbers.copy()
     lam = [1e-3] * m
     # As in fit_programmes: after an accepted step, propose and linearise at once; after a
     # rejection only probe (n runs per damping, not 11 n); after an accepted probe, relinearise.

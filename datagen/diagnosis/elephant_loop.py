@@ -22,7 +22,10 @@ fitted to that trial: the nine numbers of the reaching synergy
    the value the fitting trials gave (started from the best of the baseline's numbers,
    those numbers moved as the candidate moved the fitting trials', and the bump grid), and
    :func:`datagen.diagnosis.decide.decide` judges the held-out misfit (the same rule as for
-   the human model).
+   the human model). The leading candidate (best fit among those with a physical,
+   significantly non-zero strength) is then judged with every trial held out once, in
+   folds (:mod:`datagen.diagnosis.elephant_heldout`), when the primary split rejects it; its
+   decision then pools all folds.
 
 Why held-out programmes are refitted: a programme belongs to one reach, so no fitted
 programme can carry over; what carries over, and is tested, is the trunk's physics.
@@ -36,26 +39,22 @@ from functools import lru_cache
 import numpy as np
 from tqdm import tqdm
 
-from datagen.diagnosis.decide import RULE, decide
+from datagen.diagnosis.decide import RULE, decide, estimate_reasons
 from datagen.diagnosis.elephant_fit import (EffectProblem, best_start, fit_programmes, fit_strengths,
                                             linearise, profiled_numbers, strength_information)
-from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches, simulate_centres
+from datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, START, crossvalidate, grid_start,  # noqa: F401
+                                                other_folds, transferred_start)
+from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches
 from datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
 from datagen.diagnosis.threads import single_thread_blas
 from datagen.effects import make_effect
 from datagen.elephant.dynamics import CONTROL_HZ
-from datagen.elephant.synergy import SYNERGY_NAMES, Synergy
+from datagen.elephant.synergy import SYNERGY_NAMES
 from datagen.elephant.trunk import ElephantTrunk
 from datagen.errors import InputError
 
 CANDIDATES = ("stiffness_gradient", "tissue_viscosity", "anisotropic_stiffness")
-HELDOUT_EVERY = 4  # trials 4, 8, ... are held out
 NOISE_FLOOR_M = 1e-4  # below this the file's own resolution, not markers, limits the fit
-# Start values of the nine numbers, by the measured movement class (mid-range reaches).
-START = {"B": Synergy(130.0, 20.0, 200.0, 0.6, 0.275, 20.0, 2.0, 130.0, 0.8),
-         "BE": Synergy(130.0, 20.0, 165.0, 0.6, 0.275, 250.0, 6.0, 0.0, 0.8)}
-GRID_CENTRES = (0.2, 0.35, 0.5, 0.65, 0.8)
-GRID_WIDTHS = (0.2, 0.32)
 
 
 @lru_cache(maxsize=64)
@@ -86,42 +85,6 @@ def measured_trials(backbone) -> list[MeasuredTrial]:
 def split(trials) -> tuple[list[int], list[int]]:
     held = [k for k in range(len(trials)) if (k + 1) % HELDOUT_EVERY == 0] or [len(trials) - 1]
     return [k for k in range(len(trials)) if k not in held], held
-
-
-def grid_start(trials: list[MeasuredTrial], trunk) -> np.ndarray:
-    """Class start values with the bending bump placed by a coarse grid (one batch), under
-    one trunk or one trunk per trial."""
-    trunks = list(trunk) if isinstance(trunk, (list, tuple)) else [trunk] * len(trials)
-    rows, owners = [], []
-    for k, tr in enumerate(trials):
-        base = START.get(tr.movement_class, START["BE"]).as_array()
-        for c in GRID_CENTRES:
-            for w in GRID_WIDTHS:
-                p = base.copy()
-                p[3], p[4] = c, w
-                rows.append(p)
-                owners.append(k)
-    sim = simulate_centres([trunks[k] for k in owners], np.array(rows),
-                           np.array([trials[k].duration_s for k in owners]))
-    best = {}
-    for p, k, c in zip(rows, owners, sim):
-        rss = float(np.sum((trials[k].centres_m - c[: trials[k].t_s.size]) ** 2))
-        if k not in best or rss < best[k][0]:
-            best[k] = (rss, p)
-    return np.array([best[k][1] for k in range(len(trials))])
-
-
-def transferred_start(trials, fit_k, held_k, base_numbers, refit_numbers) -> np.ndarray:
-    """Held-out start numbers under a candidate: each held-out trial's baseline numbers plus
-    the mean change (candidate refit minus baseline) over the fitting trials of its
-    movement class, or over all fitting trials when none shares its class."""
-    change = refit_numbers - base_numbers[fit_k]
-    classes = np.array([trials[k].movement_class for k in fit_k])
-    out = []
-    for h in held_k:
-        same = classes == trials[h].movement_class
-        out.append(base_numbers[h] + (change[same] if same.any() else change).mean(axis=0))
-    return np.array(out)
 
 
 def localise(trials, ks, fit, sigma) -> dict:
@@ -175,6 +138,62 @@ def _errors(trials, ks, fit, sigma, n_params) -> dict:
             "rss_m2": rss}
 
 
+def _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classes, base, base_held,
+                          base_trunk, base_rss, sigma) -> dict | None:
+    """Where the primary split cannot accept the leading candidate, judge it with every
+    trial held out once; replaces its decision in ``refits`` and returns what the report
+    shows (None when there is nothing to judge again).
+
+    The leader is the candidate that fits the fitting trials best among those whose strength
+    is physical and whose interval excludes 0 (the others fail whatever the held-out data
+    say). Why only the leader: each fold is one more joint refit, and only one effect is
+    reported; the others keep the primary split's decision. Why only where the primary
+    split rejects it: pooled over folds, what the programmes cannot fit grows with the
+    number of values while the noise band grows with its square root, so a planted
+    anisotropy of 0.25 that the primary split accepted lowered the pooled chi^2 by 162 and
+    was still rejected for leaving 476 beyond noise (band 347), while the gradient, accepted
+    on the primary split, then ranked first. A second look at 25 sigma^2 adds no false alarm
+    of any weight: on null data the held-out drops are of order 1.
+    """
+    folds = other_folds(fit_k)
+    plausible = []
+    for name in names:
+        refit = refits[name][0]
+        ci = (refit.strength - 1.96 * refit.strength_sd, refit.strength + 1.96 * refit.strength_sd)
+        if name in CANDIDATES and not estimate_reasons(refit.strength, ci, classes[name].allowed):
+            plausible.append((refit.programmes.total_rss, name, ci))
+    if not plausible or not folds:
+        return None
+    _, leader, ci = min(plausible)
+    refit, held, primary, score, one_step = refits[leader]
+    if primary.accepted:
+        return None
+    numbers = np.empty_like(base.numbers)
+    numbers[fit_k], numbers[held_k] = refit.programmes.numbers, held.numbers
+    fold_fits = crossvalidate(trials, folds, problems[leader], refit.strength, numbers, base,
+                              base_trunk, sigma)
+    rss_base = float(np.sum(base_held.rss)) + sum(f.base.total_rss for f in fold_fits)
+    rss_with = float(np.sum(held.rss)) + sum(f.candidate.total_rss for f in fold_fits)
+    n_values = sum(r.size for r in held.residual) + sum(r.size for f in fold_fits for r in f.candidate.residual)
+    decision = decide(rss_base, rss_with, n_values, sigma, refit.strength, ci, classes[leader].allowed)
+    refits[leader] = (refit, held, decision, score, one_step)
+    data = np.concatenate([tr.centres_m.ravel() for tr in trials])
+    return {
+        "effect": leader,
+        "folds": [{"heldout_units": [trials[k].name for k in held_k], "strength": refit.strength}]
+                 + [{"heldout_units": [trials[k].name for k in f.held_k], "strength": f.strength}
+                    for f in fold_fits],
+        "heldout_error_baseline": float(np.sqrt(rss_base / np.sum(data**2))),
+        "heldout_error_with_effect": float(np.sqrt(rss_with / np.sum(data**2))),
+        "heldout_chi2_drop": decision.heldout_chi2_drop,
+        "heldout_excess_explained": decision.excess_explained,
+        "heldout_chi2_left": decision.heldout_chi2_left,
+        "n_values": int(n_values),
+        "accepted": decision.accepted,
+        "rejected_because": list(decision.reasons),
+    }
+
+
 def run_elephant_loop(backbone, add: str | None = None, progress: bool = True,
                       workers: int | None = None) -> dict:
     trials = measured_trials(backbone)
@@ -188,7 +207,7 @@ def _run(trials, add, progress) -> dict:
     classes = {n: type(make_effect(n, 0.0, model="elephant")) for n in names}
     per_trial_sd = [noise_sd_from_differences(t.centres_m[:, 1:], axis=0) for t in trials]
     sigma = max(float(np.sqrt(np.mean(np.square(per_trial_sd)))), NOISE_FLOOR_M)
-    steps = tqdm(total=2 + 2 * len(names), desc="diagnose elephant", disable=not progress, leave=False)
+    steps = tqdm(total=3 + 2 * len(names), desc="diagnose elephant", disable=not progress, leave=False)
     base_trunk = trunk_with(None, 0.0)
     runs_before = RUNS["reaches"]
     base = fit_programmes(trials, [base_trunk] * len(trials), grid_start(trials, base_trunk))
@@ -277,6 +296,9 @@ def _run(trials, add, progress) -> dict:
                           (theta - 1.96 * sd, theta + 1.96 * sd), classes[name].allowed)
         refits[name] = (refit, held, decision, *screens[name])
     steps.update(len(names))
+    crossvalidation = _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classes,
+                                            base, base_held, base_trunk, baseline["rss_m2"], sigma)
+    steps.update(1)
     steps.close()
 
     ranking = []
@@ -297,6 +319,8 @@ def _run(trials, add, progress) -> dict:
             "heldout_chi2_drop": decision.heldout_chi2_drop,
             "heldout_chi2_left": decision.heldout_chi2_left,
             "accepted": decision.accepted, "rejected_because": list(decision.reasons),
+            # the decision fields above pool every fold for the leading candidate
+            "crossvalidated": crossvalidation is not None and crossvalidation["effect"] == name,
             "refit_stopped_behind": refit.stopped_behind,
         })
     # Accepted candidates first (the held-out decision), then by how much of the fitting
@@ -330,5 +354,6 @@ def _run(trials, add, progress) -> dict:
                        "(datagen.elephant.synergy)",
         "n_simulations": int(RUNS["reaches"] - runs_before),
         "decision_rule": RULE,
+        "crossvalidation": crossvalidation,
         "_curves": curves_out,
     }

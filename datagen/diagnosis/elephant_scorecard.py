@@ -51,6 +51,10 @@ def run(n_trials: int = 8, short: bool = False, only: str | None = None) -> dict
                    "heldout_excess_mm_before": b["heldout_excess_rms_mm"],
                    "heldout_excess_mm_after": None if w is None else w["heldout_excess_rms_mm"],
                    "reaches_simulated": report["n_simulations"]}
+            cv = report.get("crossvalidation")
+            if cv:
+                row.update(crossvalidated=cv["effect"], folds_chi2_drop=cv["heldout_chi2_drop"],
+                           folds_strengths=[f["strength"] for f in cv["folds"]])
             if effect is not None:
                 planted = next(r for r in report["ranking"] if r["effect"] == effect)
                 row.update(strength=planted["strength"], ci95=planted["ci95"],

@@ -160,6 +160,16 @@ def render_markdown(report: dict) -> str:
             f"{'yes' if r['accepted'] else 'no: ' + '; '.join(r['rejected_because'])} |"
         )
     lines += ["", "## Decision", ""]
+    cv = report.get("crossvalidation")
+    if cv:
+        lines += [
+            f"`{cv['effect']}`, the leading candidate, was judged with every trial held out once "
+            f"({len(cv['folds'])} folds; strength per fold: "
+            + ", ".join(_fmt(f["strength"]) for f in cv["folds"]) + "):",
+            f"- held-out error {_fmt(cv['heldout_error_baseline'])} -> {_fmt(cv['heldout_error_with_effect'])}, "
+            f"chi^2 drop {_fmt(cv['heldout_chi2_drop'], '.1f')} over {cv['n_values']} values, "
+            f"excess explained {_fmt(cv['heldout_excess_explained'], '.2f')}: "
+            + ("accepted" if cv["accepted"] else "rejected (" + "; ".join(cv["rejected_because"]) + ")"), ""]
     if report["missing_effect"]:
         lines.append(f"Missing effect: **{report['missing_effect']}**.")
     else:

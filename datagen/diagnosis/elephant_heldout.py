@@ -1,0 +1,132 @@
+"""Held-out fits of the elephant diagnosis: start points, and the decision pooled over folds.
+
+Contract:
+
+* :func:`grid_start` and :func:`transferred_start` give start numbers for programme fits
+  (a coarse grid over the bending bump; the baseline's numbers moved as a candidate moved
+  the fitting trials').
+* :func:`other_folds` splits the fitting trials into the remaining folds of the held-out
+  rotation (trial k in fold k mod 4, so the primary held-out trials 4, 8, ... are one fold).
+* :func:`crossvalidate` holds out each of those folds in turn for one candidate: its
+  strength is refitted on the other trials (held-out trials of the primary split included),
+  then the fold's programmes are refitted with that strength fixed, and the baseline's
+  alongside with the same iterations (as on the primary split). It returns the held-out
+  misfits of every fold, to be pooled with the primary split's; every trial is then held
+  out exactly once, and no strength was fitted on a trial it is judged on.
+
+Why: with two held-out reaches of eight, a weak tissue viscosity (0.008 s at 3 mm marker
+noise) lowered the held-out chi^2 by 20, under the 25 the decision asks; held out in four
+folds, all eight reaches are judged, and it fell by 153 (the scorecard's case, seed 110),
+while a candidate with nothing to explain gains of order 1 per fold. The loop runs the
+folds only for a leading candidate that the primary split rejects
+(:mod:`datagen.diagnosis.elephant_loop` says why).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from datagen.diagnosis.elephant_fit import EffectProblem, ProgrammeFit, best_start, fit_programmes, fit_strengths
+from datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres
+from datagen.elephant.synergy import Synergy
+
+HELDOUT_EVERY = 4  # trials 4, 8, ... are held out on the primary split
+# Start values of the nine numbers, by the measured movement class (mid-range reaches).
+START = {"B": Synergy(130.0, 20.0, 200.0, 0.6, 0.275, 20.0, 2.0, 130.0, 0.8),
+         "BE": Synergy(130.0, 20.0, 165.0, 0.6, 0.275, 250.0, 6.0, 0.0, 0.8)}
+GRID_CENTRES = (0.2, 0.35, 0.5, 0.65, 0.8)
+GRID_WIDTHS = (0.2, 0.32)
+
+
+def grid_start(trials: list[MeasuredTrial], trunk) -> np.ndarray:
+    """Class start values with the bending bump placed by a coarse grid (one batch), under
+    one trunk or one trunk per trial."""
+    trunks = list(trunk) if isinstance(trunk, (list, tuple)) else [trunk] * len(trials)
+    rows, owners = [], []
+    for k, tr in enumerate(trials):
+        base = START.get(tr.movement_class, START["BE"]).as_array()
+        for c in GRID_CENTRES:
+            for w in GRID_WIDTHS:
+                p = base.copy()
+                p[3], p[4] = c, w
+                rows.append(p)
+                owners.append(k)
+    sim = simulate_centres([trunks[k] for k in owners], np.array(rows),
+                           np.array([trials[k].duration_s for k in owners]))
+    best = {}
+    for p, k, c in zip(rows, owners, sim):
+        rss = float(np.sum((trials[k].centres_m - c[: trials[k].t_s.size]) ** 2))
+        if k not in best or rss < best[k][0]:
+            best[k] = (rss, p)
+    return np.array([best[k][1] for k in range(len(trials))])
+
+
+def transferred_start(trials, fit_k, held_k, base_numbers, refit_numbers) -> np.ndarray:
+    """Held-out start numbers under a candidate: each held-out trial's baseline numbers plus
+    the mean change (candidate refit minus baseline) over the fitting trials of its
+    movement class, or over all fitting trials when none shares its class."""
+    change = refit_numbers - base_numbers[fit_k]
+    classes = np.array([trials[k].movement_class for k in fit_k])
+    out = []
+    for h in held_k:
+        same = classes == trials[h].movement_class
+        out.append(base_numbers[h] + (change[same] if same.any() else change).mean(axis=0))
+    return np.array(out)
+
+
+def other_folds(fit_k: list[int]) -> list[list[int]]:
+    """The fitting trials grouped by k mod HELDOUT_EVERY: the rotation's other folds."""
+    groups: dict[int, list[int]] = {}
+    for k in fit_k:
+        groups.setdefault(k % HELDOUT_EVERY, []).append(k)
+    return [groups[g] for g in sorted(groups)]
+
+
+@dataclass(frozen=True)
+class Fold:
+    held_k: tuple[int, ...]
+    strength: float  # fitted on every other trial
+    base: ProgrammeFit  # the held-out trials under the baseline
+    candidate: ProgrammeFit  # the held-out trials at ``strength``
+
+
+def crossvalidate(trials: list[MeasuredTrial], folds: list[list[int]], problem: EffectProblem,
+                  strength: float, candidate_numbers: np.ndarray, base: ProgrammeFit,
+                  base_trunk, sigma: float) -> list[Fold]:
+    """Each fold held out in turn for one candidate (see the module docstring).
+
+    ``strength`` and ``candidate_numbers`` (n_trials, 9) are the candidate's fit on the
+    primary split (its fitting trials' joint refit and its held-out refits): they start each
+    fold's refit, which then fits only the fold's training trials. ``base`` is the
+    baseline's fit of every trial.
+    """
+    n, base_numbers = len(trials), base.numbers
+    trains = [[k for k in range(n) if k not in held] for held in folds]
+    refits = [None] * len(folds)
+    # Folds with as many training trials refit side by side (one batch per iteration: at
+    # 66 reaches a batch, three folds one after the other cost about twice as much).
+    for size in sorted({len(t) for t in trains}):
+        ids = [i for i, t in enumerate(trains) if len(t) == size]
+        fits = fit_strengths([[trials[k] for k in trains[i]] for i in ids], [problem] * len(ids),
+                             [strength] * len(ids), [base.subset(trains[i]) for i in ids], sigma,
+                             start_numbers=[candidate_numbers[trains[i]] for i in ids], race_after=None)
+        for i, fit in zip(ids, fits):
+            refits[i] = (folds[i], trains[i], fit)
+    # Every fold's held-out programmes in one batch: the baseline's, then the candidate's,
+    # each started as on the primary split.
+    held_trials = [trials[k] for held, _, _ in refits for k in held]
+    trunks = [problem.trunk_at(refit.strength) for held, _, refit in refits for _ in held]
+    base_held = np.concatenate([base_numbers[held] for held, _, _ in refits])
+    moved = np.concatenate([transferred_start(trials, train, held, base_numbers, refit.programmes.numbers)
+                            for held, train, refit in refits])
+    start = best_start(held_trials, trunks, [base_held, moved, grid_start(held_trials, trunks)])
+    m = len(held_trials)
+    fitted = fit_programmes(held_trials * 2, [base_trunk] * m + trunks, np.vstack([base_held, start]))
+    out, row = [], 0
+    for held, _, refit in refits:
+        rows = list(range(row, row + len(held)))
+        out.append(Fold(tuple(held), refit.strength, fitted.subset(rows), fitted.subset([m + r for r in rows])))
+        row += len(held)
+    return out
