@@ -10,7 +10,8 @@ Contract:
 * :func:`crossvalidate` holds out each of those folds in turn for one candidate: its
   strength is refitted on the other trials (held-out trials of the primary split included),
   then the fold's programmes are refitted with that strength fixed, and the baseline's
-  alongside with the same iterations (as on the primary split). It returns the held-out
+  alongside with the same iterations (as on the primary split), each from its own earlier
+  fit of those trials. It returns the held-out
   misfits of every fold, to be pooled with the primary split's; every trial is then held
   out exactly once, and no strength was fitted on a trial it is judged on.
 
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.diagnosis.elephant_fit import EffectProblem, ProgrammeFit, best_start, fit_programmes, fit_strengths
+from datagen.diagnosis.elephant_fit import EffectProblem, ProgrammeFit, fit_programmes, fit_strengths
 from datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres
 from datagen.elephant.synergy import Synergy
 
@@ -114,14 +115,17 @@ def crossvalidate(trials: list[MeasuredTrial], folds: list[list[int]], problem: 
                              start_numbers=[candidate_numbers[trains[i]] for i in ids], race_after=None)
         for i, fit in zip(ids, fits):
             refits[i] = (folds[i], trains[i], fit)
-    # Every fold's held-out programmes in one batch: the baseline's, then the candidate's,
-    # each started as on the primary split.
+    # Every fold's held-out programmes in one batch: the baseline's, then the candidate's.
+    # Each starts from its own converged fit of that trial (the baseline's of every trial;
+    # the candidate's on the primary split, at a strength within a few per cent of the
+    # fold's), not from the primary split's three points: its viscosity runs take a
+    # several-fold shorter step, and from those starts the held-out fits of the folds took
+    # 18 of the 40 s the folds cost (8 reaches, 0.008 s planted). A start carries no
+    # strength over; only the strength's fit leaves the fold's trials out.
     held_trials = [trials[k] for held, _, _ in refits for k in held]
     trunks = [problem.trunk_at(refit.strength) for held, _, refit in refits for _ in held]
     base_held = np.concatenate([base_numbers[held] for held, _, _ in refits])
-    moved = np.concatenate([transferred_start(trials, train, held, base_numbers, refit.programmes.numbers)
-                            for held, train, refit in refits])
-    start = best_start(held_trials, trunks, [base_held, moved, grid_start(held_trials, trunks)])
+    start = np.concatenate([candidate_numbers[held] for held, _, _ in refits])
     m = len(held_trials)
     fitted = fit_programmes(held_trials * 2, [base_trunk] * m + trunks, np.vstack([base_held, start]))
     out, row = [], 0
