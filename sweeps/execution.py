@@ -20,6 +20,7 @@ import pyarrow as pa
 
 from datagen.errors import InputError
 from datagen.io.schema import rows_to_table
+from sweeps.heap import heap_reuse
 from sweeps.plan import ShardTask
 
 
@@ -37,7 +38,7 @@ def single_threaded_blas():
 def compute_shard(task: ShardTask) -> tuple[int, pa.Table]:
     # A blowing-up sample floods stderr with floating-point warnings; it is recorded as an
     # `unstable` row with its reason instead, so the warnings carry nothing the data lacks.
-    with single_threaded_blas(), warnings.catch_warnings(), np.errstate(all="ignore"):
+    with heap_reuse(), single_threaded_blas(), warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
         rows = task.adapter.run_shard(task.definition, task.samples, task.conditions)
     schema = task.adapter.layout(task.definition).arrow_schema()

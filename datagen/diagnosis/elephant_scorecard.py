@@ -8,7 +8,9 @@ and the held-out misfit beyond noise before and after. Each case is minutes of r
 runs, so this is kept out of the test suite.
 
 Options: ``--trials N`` (default 8 reaches of 1-3 s, as ``trunklab synth`` writes them;
-``--short`` uses 4 reaches of 1-1.4 s, as the tests do); ``--only EFFECT``; ``--json OUT``.
+``--short`` uses 4 reaches of 1-1.4 s, as the tests do); ``--only EFFECT``;
+``--strengths S1,S2,...`` (with ``--only``: plant these strengths instead, for a detection
+limit); ``--json OUT``.
 """
 
 from __future__ import annotations
@@ -28,13 +30,15 @@ NOISE_SCALES = ("1", "2")  # 3 mm and 6 mm per coordinate
 N_NULL_PER_NOISE = 1
 
 
-def run(n_trials: int = 8, short: bool = False, only: str | None = None) -> dict:
+def run(n_trials: int = 8, short: bool = False, only: str | None = None,
+        strengths: tuple[float, ...] | None = None) -> dict:
     from datagen.diagnosis.elephant_loop import run_elephant_loop
     from datagen.measurements.elephant_backbone import load_elephant_backbone
     from datagen.measurements.synthesize import synthesize
 
     options = {"n_trials": 4, "duration_range_s": (1.0, 1.4)} if short else {"n_trials": n_trials}
-    cases = [(e, s, n) for e, ss in STRENGTHS.items() if only in (None, e) for s in ss for n in NOISE_SCALES]
+    planted = {only: strengths} if strengths else STRENGTHS
+    cases = [(e, s, n) for e, ss in planted.items() if only in (None, e) for s in ss for n in NOISE_SCALES]
     if only in (None, "none"):
         cases += [(None, 0.0, n) for n in NOISE_SCALES for _ in range(N_NULL_PER_NOISE)]
     rows = []
@@ -80,9 +84,13 @@ def main(argv=None) -> int:
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--short", action="store_true")
     parser.add_argument("--only", default=None)
+    parser.add_argument("--strengths", default=None)
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
-    result = run(args.trials, args.short, args.only)
+    if args.strengths and args.only not in STRENGTHS:
+        parser.error("--strengths needs --only EFFECT (an elephant effect)")
+    strengths = tuple(float(v) for v in args.strengths.split(",")) if args.strengths else None
+    result = run(args.trials, args.short, args.only, strengths)
     summary = {k: v for k, v in result.items() if k != "cases"}
     print(json.dumps(summary, indent=2))
     if args.json:
