@@ -139,7 +139,7 @@ def _errors(trials, ks, fit, sigma, n_params) -> dict:
 
 
 def _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classes, base, base_held,
-                          base_trunk, base_rss, sigma) -> dict | None:
+                          base_trunk, sigma) -> dict | None:
     """Where the primary split cannot accept the leading candidate, judge it with every
     trial held out once; replaces its decision in ``refits`` and returns what the report
     shows (None when there is nothing to judge again).
@@ -297,7 +297,7 @@ def _run(trials, add, progress) -> dict:
         refits[name] = (refit, held, decision, *screens[name])
     steps.update(len(names))
     crossvalidation = _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classes,
-                                            base, base_held, base_trunk, baseline["rss_m2"], sigma)
+                                            base, base_held, base_trunk, sigma)
     steps.update(1)
     steps.close()
 

@@ -254,7 +254,7 @@ class ElephantAdapter(Adapter):
         # strided view, one cache line per number, for every pass over it.
         # The checks and outputs below make no copy of the positions where every row is
         # kept (the usual case): a Dask worker maps and first-touches each large array
-        # afresh (MALLOC_TRIM_THRESHOLD_), and such copies had cost it a tenth of a shard.
+        # afresh (MALLOC_TRIM_THRESHOLD_; see sweeps/heap.py).
         positions = np.ascontiguousarray(trajectory.positions_m)  # (B, n_t, N, 3)
         centres = positions[:, :, ::NODES_PER_SECTION]
         results: list = [None] * len(rows)
