@@ -17,8 +17,9 @@ Contract:
 
 Why: with two held-out reaches of eight, a weak tissue viscosity (0.008 s at 3 mm marker
 noise) lowered the held-out chi^2 by 20, under the 25 the decision asks; held out in four
-folds, all eight reaches are judged, and it fell by 153 (the scorecard's case, seed 110),
-while a candidate with nothing to explain gains of order 1 per fold. The loop runs the
+folds, all eight reaches are judged, and it fell by 107.5 (the scorecard's case, seed 110),
+while a plant too weak to show (0.004 s at 6 mm, another seed) changed it by -1.2 over all
+four folds. The loop runs the
 folds only for a leading candidate that the primary split rejects
 (:mod:`datagen.diagnosis.elephant_loop` says why).
 """

@@ -152,8 +152,9 @@ def _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classe
     number of values while the noise band grows with its square root, so a planted
     anisotropy of 0.25 that the primary split accepted lowered the pooled chi^2 by 162 and
     was still rejected for leaving 476 beyond noise (band 347), while the gradient, accepted
-    on the primary split, then ranked first. A second look at 25 sigma^2 adds no false alarm
-    of any weight: on null data the held-out drops are of order 1.
+    on the primary split, then ranked first. The second look still asks a chi^2 drop of 25:
+    on null data the primary split's held-out drops were -1.5 to 0, and over all four folds
+    a plant too weak to show (0.004 s at 6 mm) changed the chi^2 by -1.2.
     """
     folds = other_folds(fit_k)
     plausible = []
