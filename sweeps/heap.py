@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import os
 
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
@@ -26,6 +27,7 @@ _REUSE_TRIM_THRESHOLD = 256 * 2**20
 _DEFAULT_MMAP_THRESHOLD = 128 * 2**10
 
 
+@functools.lru_cache(maxsize=1)
 def _glibc():
     try:
         libc = ctypes.CDLL("libc.so.6")

@@ -20,8 +20,9 @@ excess is itself of the size of the chi^2's own scatter: on two held-out elephan
 (about 12 000 values) a planted gradient of 0.25 at 6 mm lowered the held-out chi^2 by 37
 out of an excess of 160, when the scatter of that excess is 155; what the refit left was
 noise, yet the share said 27 %. Hence the second way to be material. On null data the
-held-out drops were -1.5 to 0, so the chi^2 drop still guards against false alarms. AICc is reported, not decisive: on long,
-correlated series a small AIC gain appears with no real effect.
+held-out drops were -1.5 to 0, so the chi^2 drop still guards against false alarms. AICc is
+reported, not decisive: on long, correlated series a small AIC gain appears with no real
+effect.
 """
 
 from __future__ import annotations

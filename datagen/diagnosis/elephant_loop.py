@@ -42,8 +42,8 @@ from tqdm import tqdm
 from datagen.diagnosis.decide import RULE, decide, estimate_reasons
 from datagen.diagnosis.elephant_fit import (EffectProblem, best_start, fit_programmes, fit_strengths,
                                             linearise, profiled_numbers, strength_information)
-from datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, START, crossvalidate, grid_start,  # noqa: F401
-                                                other_folds, transferred_start)
+from datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossvalidate, grid_start, other_folds,
+                                                transferred_start)
 from datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches
 from datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
 from datagen.diagnosis.threads import single_thread_blas

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.diagnosis.elephant_loop import START, trunk_with
+from datagen.diagnosis.elephant_heldout import START
+from datagen.diagnosis.elephant_loop import trunk_with
 from datagen.diagnosis.elephant_sim import simulate_centres
 
 
@@ -53,7 +54,7 @@ def test_numbers_that_leave_the_programme_unchanged_get_zero_columns_without_run
 
 
 def test_held_out_starts_move_by_the_mean_change_of_the_same_class():
-    from datagen.diagnosis.elephant_loop import transferred_start
+    from datagen.diagnosis.elephant_heldout import transferred_start
     from datagen.diagnosis.elephant_sim import MeasuredTrial
 
     def trial(cls):

@@ -32,16 +32,15 @@ print(outside, inside, after)
 """
 
 
-def _faults(extra_env: dict) -> tuple[int, int, int]:
-    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
-                         env={**os.environ, **extra_env})
+def _faults(env: dict) -> tuple[int, int, int]:
+    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
     return tuple(int(v) for v in out.stdout.split())
 
 
 @pytest.mark.skipif(_glibc() is None, reason="glibc's mallopt is needed")
 def test_large_arrays_come_back_from_the_heap_under_the_dask_setting():
-    outside, inside, after = _faults({"MALLOC_TRIM_THRESHOLD_": "65536"})
+    outside, inside, after = _faults({**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"})
     # 40 arrays of 512 pages each: mapped afresh, about 20 000 faults; reused, one array's
     assert outside > 10_000
     assert inside < outside / 10
@@ -49,9 +48,6 @@ def test_large_arrays_come_back_from_the_heap_under_the_dask_setting():
 
 
 def test_without_the_setting_the_block_changes_nothing():
-    env = {k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
-    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env)
-    assert out.returncode == 0, out.stderr
-    outside, inside, after = (int(v) for v in out.stdout.split())
+    _, inside, after = _faults({k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"})
     # glibc's adaptive threshold already reuses the heap after the first free
     assert inside < 2_000 and after < 2_000
