@@ -33,6 +33,12 @@ def _run(args) -> int:
     if w is not None:
         line += (f"; with {w['effect']} = {w['strength']:.4g}: error {w['error']:.4g}, "
                  f"held-out {w['heldout_error']:.4g}")
+    lead = report["ranking"][0] if report["ranking"] else {}
+    if report["missing_effect"] is None and lead.get("detectable_strength") is not None:
+        # Why say it: "none" from data too short to show a weak effect is not "none" from data
+        # that would have shown it.
+        line += (f" (leading {lead['effect']} = {lead['strength']:.4g}; these data could "
+                 f"detect about {lead['detectable_strength']:.3g})")
     print(line)
     print(f"report: {args.out}/report.md")
     return 0

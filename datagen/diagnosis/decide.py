@@ -83,6 +83,36 @@ def decide(
     return Decision(not reasons, reduction, float(share), float(chi2_drop), float(left), tuple(reasons))
 
 
+@dataclass(frozen=True)
+class HeldoutInformation:
+    expected_chi2_drop: float  # mean held-out chi^2 drop at the fitted strength
+    expected_chi2_drop_sd: float  # its standard deviation over noise draws (leading term)
+    detectable_strength: float  # strength whose mean drop equals MIN_HELDOUT_CHI2_DROP
+
+
+def heldout_information(strength: float, strength_sd: float, fit_size: float,
+                        fold_sizes: list[float], total_size: float) -> HeldoutInformation | None:
+    """The held-out chi^2 drop to expect from an effect of ``strength`` (module docstring).
+
+    Sizes are in any additive measure of what the data say about the strength: numbers of
+    values where every value says as much, or each unit's profiled information.
+    ``strength_sd``: the fitted strength's standard deviation on data of ``fit_size``;
+    ``fold_sizes``: the held-out folds, each judged at a strength fitted on the rest of
+    ``total_size`` (one fold for a single split). None where the fit gives no finite,
+    positive standard deviation or the folds carry nothing.
+    """
+    if not (math.isfinite(strength_sd) and strength_sd > 0 and fit_size > 0 and sum(fold_sizes) > 0):
+        return None
+    judged = sum(fold_sizes) / fit_size  # information judged, in units of the fit's
+    penalty = sum(n / (total_size - n) for n in fold_sizes if n < total_size)
+    z2 = (strength / strength_sd) ** 2
+    return HeldoutInformation(
+        expected_chi2_drop=float(judged * z2 - penalty),
+        expected_chi2_drop_sd=float(2.0 * math.sqrt(judged * z2)),
+        detectable_strength=float(strength_sd * math.sqrt((MIN_HELDOUT_CHI2_DROP + penalty) / judged)),
+    )
+
+
 def estimate_reasons(strength: float, ci95: tuple[float, float], allowed: tuple[float, float]) -> list[str]:
     """Why a fitted strength fails the two criteria that need no held-out data (physical,
     non-zero); empty when it passes both."""

@@ -26,6 +26,10 @@ fitted to that trial: the nine numbers of the reaching synergy
    significantly non-zero strength) is then judged with every trial held out once, in
    folds (:mod:`datagen.diagnosis.elephant_heldout`), when the primary split rejects it; its
    decision then pools all folds.
+5. **Say what the trials could show**: each ranking entry gets the held-out chi^2 drop its
+   fit's information predicts and the strength that every trial held out once could
+   detect (:func:`datagen.diagnosis.decide.heldout_information`, each trial weighed by
+   its own profiled information at the fitted strength).
 
 Why held-out programmes are refitted: a programme belongs to one reach, so no fitted
 programme can carry over; what carries over, and is tested, is the trunk's physics.
@@ -39,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 from tqdm import tqdm
 
-from datagen.diagnosis.decide import RULE, decide, estimate_reasons
+from datagen.diagnosis.decide import RULE, decide, estimate_reasons, heldout_information
 from datagen.diagnosis.elephant_fit import (EffectProblem, best_start, fit_programmes, fit_strengths,
                                             linearise, profiled_numbers, strength_information)
 from datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossvalidate, grid_start, other_folds,
@@ -195,6 +199,34 @@ def _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classe
     }
 
 
+def _trial_information(trials, fit_k, held_k, names, problems, refits) -> dict[str, list[float]]:
+    """Each trial's information on each candidate's strength at its fitted value, with the
+    trial's programme profiled out (one batch: the strength's column on every trial, at the
+    numbers of its fit under that strength). Why per trial: the reaches differ, and one
+    held-out reach can show several times less of an effect than its share of the values;
+    why at the fitted strength: the stiffness effects grow far from linear (at strength 0
+    a planted gradient of 0.5 predicted a tenth of the held-out chi^2 drop it gave)."""
+    rows, trunks, numbers, shifted, jac = [], [], [], [], []
+    for name in names:
+        refit, held = refits[name][0], refits[name][1]
+        theta, problem = refit.strength, problems[name]
+        for ks, fit in ((fit_k, refit.programmes), (held_k, held)):
+            for i, k in enumerate(ks):
+                rows.append(trials[k])
+                trunks.append(problem.trunk_at(theta))
+                numbers.append(fit.numbers[i])
+                shifted.append((problem.trunk_at(theta + problem.step_at(theta)), problem.step_at(theta)))
+                jac.append((k, fit.jacobian[i]))
+    _, _, _, cols = linearise(rows, trunks, np.array(numbers), shifted, numbers_jacobian=False)
+    out, n = {}, len(trials)
+    for q, name in enumerate(names):
+        info = [0.0] * n
+        for (k, J), col in zip(jac[q * n:(q + 1) * n], cols[q * n:(q + 1) * n]):
+            info[k] = strength_information([J], [col])[1]
+        out[name] = info
+    return out
+
+
 def run_elephant_loop(backbone, add: str | None = None, progress: bool = True,
                       workers: int | None = None) -> dict:
     trials = measured_trials(backbone)
@@ -299,14 +331,26 @@ def _run(trials, add, progress) -> dict:
     steps.update(len(names))
     crossvalidation = _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classes,
                                             base, base_held, base_trunk, sigma)
+    trial_information = _trial_information(trials, fit_k, held_k, names, problems, refits)
     steps.update(1)
     steps.close()
 
+    # What the held-out data can show of each candidate (decide.heldout_information, with
+    # each trial's profiled information at the fitted strength): on the design it was judged on
+    # (the primary split, or every fold for the leader), and with every trial held out
+    # once, the most this diagnosis does.
     ranking = []
     for name in names:
         refit, held, decision, score, one_step = refits[name]
         err = _errors(trials, fit_k, refit.programmes, sigma, n_free * len(fit_k) + 1)
         held_err = _errors(trials, held_k, held, sigma, n_free * len(held_k))
+        folded = crossvalidation is not None and crossvalidation["effect"] == name
+        info = trial_information[name]
+        every_fold = [sum(info[k] for k in fold) for fold in [held_k] + other_folds(fit_k)]
+        fit_info = sum(info[k] for k in fit_k)
+        judged = heldout_information(refit.strength, refit.strength_sd, fit_info,
+                                     every_fold if folded else every_fold[:1], sum(info))
+        limit = heldout_information(refit.strength, refit.strength_sd, fit_info, every_fold, sum(info))
         ranking.append({
             "effect": name, "score": decision.heldout_reduction, "screen_score_nR2": score,
             "screen_strength": one_step, "strength": refit.strength,
@@ -321,7 +365,10 @@ def _run(trials, add, progress) -> dict:
             "heldout_chi2_left": decision.heldout_chi2_left,
             "accepted": decision.accepted, "rejected_because": list(decision.reasons),
             # the decision fields above pool every fold for the leading candidate
-            "crossvalidated": crossvalidation is not None and crossvalidation["effect"] == name,
+            "crossvalidated": folded,
+            "expected_heldout_chi2_drop": None if judged is None else judged.expected_chi2_drop,
+            "expected_heldout_chi2_drop_sd": None if judged is None else judged.expected_chi2_drop_sd,
+            "detectable_strength": None if limit is None else limit.detectable_strength,
             "refit_stopped_behind": refit.stopped_behind,
         })
     # Accepted candidates first (the held-out decision), then by how much of the fitting

@@ -4,7 +4,9 @@ Plants each elephant effect at two strengths and two marker-noise levels, plus n
 with a fresh seed per case, runs the whole diagnosis on each file (blind: the truth stays
 in memory here) and prints one row per case and the totals: top-1 accuracy, detections,
 false alarms on null data, strength error and whether the 95 % interval covers the truth,
-and the held-out misfit beyond noise before and after. Each case is minutes of rod-model
+the held-out misfit beyond noise before and after, and the held-out chi^2 drop measured
+against the one the fit's information predicts (decide.heldout_information), with the
+strength these trials could detect. Each case is minutes of rod-model
 runs, so this is kept out of the test suite.
 
 Options: ``--trials N`` (default 8 reaches of 1-3 s, as ``trunklab synth`` writes them;
@@ -62,7 +64,10 @@ def run(n_trials: int = 8, short: bool = False, only: str | None = None,
             if effect is not None:
                 planted = next(r for r in report["ranking"] if r["effect"] == effect)
                 row.update(strength=planted["strength"], ci95=planted["ci95"],
-                           covered=planted["ci95"][0] <= strength <= planted["ci95"][1])
+                           covered=planted["ci95"][0] <= strength <= planted["ci95"][1],
+                           heldout_chi2_drop=planted["heldout_chi2_drop"],
+                           expected_heldout_chi2_drop=planted["expected_heldout_chi2_drop"],
+                           detectable_strength=planted["detectable_strength"])
             rows.append(row)
             print(json.dumps(row), flush=True)
     planted = [r for r, c in zip(rows, cases) if c[0] is not None]

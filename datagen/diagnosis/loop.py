@@ -6,7 +6,10 @@
 3. Refit every candidate jointly with the baseline parameters (warm-started from the
    screen's one-step estimate); RSS and AICc before and after; Wald 95 % interval.
 4. Decide on held-out units (:mod:`datagen.diagnosis.decide`). The best accepted candidate,
-   or the ``add`` effect when given, is the reported ``with_effect``.
+   or the ``add`` effect when given, is the reported ``with_effect``. Each ranking entry
+   also says what the held-out levels could show of its effect
+   (:func:`datagen.diagnosis.decide.heldout_information`: the expected held-out chi^2 drop
+   and the detectable strength).
 
 Returns a plain dict shaped like DESIGN.md's report.json plus the arrays the report
 writer plots (under the key ``"_curves"``, which the writer strips).
@@ -20,7 +23,7 @@ import numpy as np
 from tqdm import tqdm
 
 from datagen.diagnosis.adapter import DiagnosisModel
-from datagen.diagnosis.decide import RULE, decide
+from datagen.diagnosis.decide import RULE, decide, heldout_information
 from datagen.diagnosis.fitting import FitProblem, block_robust_stderr, evaluate, fit
 from datagen.diagnosis.lockstep import fit_lockstep
 from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
@@ -170,10 +173,16 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     steps.update(len(names))
     steps.close()
 
+    # What the held-out levels can show of each candidate (decide.heldout_information), from
+    # the interval the decision uses.
+    n_fit_values, n_held_values = adapter.data(fit_units).size, held_data.size
     ranking = []
     for name in adapter.candidates:
         result, held, decision = refits[name]
         s = screens[name]
+        ci = robust_ci95(result, name, blocks)
+        info = heldout_information(result.value(name), (ci[1] - ci[0]) / (2 * 1.959964), n_fit_values,
+                                   [n_held_values], n_fit_values + n_held_values)
         ranking.append({
             "effect": name,
             "score": decision.heldout_reduction,
@@ -181,13 +190,16 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
             "screen_r2": s.r_squared,
             "screen_strength": s.strength_step,
             "strength": result.value(name),
-            "ci95": list(robust_ci95(result, name, blocks)),
+            "ci95": list(ci),
             "error": relative_rms(result.residual, adapter.data(fit_units)),
             "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
             "delta_aicc": result.aicc - base.aicc,
             "heldout_excess_explained": decision.excess_explained,
             "heldout_chi2_drop": decision.heldout_chi2_drop,
             "heldout_chi2_left": decision.heldout_chi2_left,
+            "expected_heldout_chi2_drop": None if info is None else info.expected_chi2_drop,
+            "expected_heldout_chi2_drop_sd": None if info is None else info.expected_chi2_drop_sd,
+            "detectable_strength": None if info is None else info.detectable_strength,
             "accepted": decision.accepted,
             "rejected_because": list(decision.reasons),
         })

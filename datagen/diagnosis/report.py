@@ -132,6 +132,23 @@ def _localise_lines(fit: dict, held: dict) -> list[str]:
     return lines
 
 
+def _detection_lines(ranking: list[dict]) -> list[str]:
+    """What the held-out data could show of the leading candidate, where nothing was reported
+    (decide.heldout_information): the strength it would need, and the drop to expect."""
+    lead = next((r for r in ranking if r.get("detectable_strength") is not None), None)
+    if lead is None:
+        return []
+    cv = " with every trial held out once" if "crossvalidated" in lead else ""
+    return ["", f"What these data can show: the leading candidate `{lead['effect']}`, fitted at "
+            f"{_fmt(lead['strength'])}, would need a strength of about "
+            f"{_fmt(lead['detectable_strength'], '.3g')} for its held-out chi^2 drop to reach the "
+            f"rule's threshold{cv} on average. At the fitted strength the drop to expect "
+            f"was {_fmt(lead['expected_heldout_chi2_drop'], '.1f')} +- "
+            f"{_fmt(lead['expected_heldout_chi2_drop_sd'], '.1f')}; measured "
+            f"{_fmt(lead['heldout_chi2_drop'], '.1f')}. A real effect weaker than that needs "
+            "more (or longer) held-out data to be reported."]
+
+
 def render_markdown(report: dict) -> str:
     b, w = report["baseline"], report["with_effect"]
     lines = [
@@ -174,6 +191,7 @@ def render_markdown(report: dict) -> str:
         lines.append(f"Missing effect: **{report['missing_effect']}**.")
     else:
         lines.append("No candidate explains the misfit on held-out data (missing_effect: null).")
+        lines += _detection_lines(report["ranking"])
     if w is not None:
         lines += [
             "", f"With `{w['effect']}` at strength {_fmt(w['strength'])} "

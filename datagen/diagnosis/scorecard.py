@@ -63,6 +63,9 @@ def run(full: bool = False, progress: bool = True) -> dict:
                 "top1": report["ranking"][0]["effect"], "reported": report["missing_effect"],
                 "fitted_strength": None if planted is None else planted["strength"],
                 "ci95": None if planted is None else planted["ci95"],
+                "heldout_chi2_drop": None if planted is None else planted["heldout_chi2_drop"],
+                "expected_heldout_chi2_drop": None if planted is None else planted["expected_heldout_chi2_drop"],
+                "detectable_strength": None if planted is None else planted["detectable_strength"],
                 "heldout_before": report["baseline"]["heldout_error"],
                 "heldout_after": None if w is None else w["heldout_error"],
             })

@@ -148,7 +148,10 @@ MATRIX = [(effect, strength, noise)
 def test_every_planted_effect_ranks_first_at_two_strengths_and_two_noise_levels(tmp_path, case):
     """The matrix of the scorecard on four short reaches, a fresh seed per case: the planted
     effect ranks first and its 95 % interval is of the right sign. Whether it is also
-    reported depends on how much the one short held-out reach shows (docs/diagnosis.md)."""
+    reported depends on how much the one short held-out reach shows (docs/diagnosis.md);
+    a miss is allowed only where the diagnosis says these trials could not show it: the
+    planted strength under twice the detectable strength it states (at twice, the expected
+    held-out chi^2 drop is about 100 with a spread of 20, against the 25 asked)."""
     effect, strength, noise = MATRIX[case]
     report = _diagnose(tmp_path, f"{effect}={strength}", noise=noise, seed=300 + case)
     first = report["ranking"][0]
@@ -157,3 +160,5 @@ def test_every_planted_effect_ranks_first_at_two_strengths_and_two_noise_levels(
     assert abs(first["strength"] - strength) < 0.6 * strength
     if report["missing_effect"] is not None:
         assert report["missing_effect"] == effect
+    else:
+        assert strength < 2.0 * first["detectable_strength"]

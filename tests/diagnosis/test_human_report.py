@@ -48,7 +48,7 @@ def test_diagnosis_never_opens_the_truth_file(synth_human, tmp_path, monkeypatch
         assert (tmp_path / "out" / name).stat().st_size > 0
 
 
-def test_cli_diagnose_with_add_on_null_data(synth_human, tmp_path):
+def test_cli_diagnose_with_add_on_null_data(synth_human, tmp_path, capsys):
     path = synth_human("none", seed=5, name="null.csv")
     code = main(["diagnose", "human", "--measurements", str(path), "--out", str(tmp_path / "o"),
                  "--add", "coulomb_friction", "--no-progress"])
@@ -57,6 +57,12 @@ def test_cli_diagnose_with_add_on_null_data(synth_human, tmp_path):
     assert report["missing_effect"] is None
     assert report["with_effect"]["effect"] == "coulomb_friction"
     assert report["with_effect"]["added_by_user"] is True
+    # "None" comes with what these data could have shown: the leading candidate's
+    # detectable strength, above what was fitted (nothing is there to fit).
+    lead = report["ranking"][0]
+    assert lead["detectable_strength"] > abs(lead["strength"])
+    assert f"could detect about {lead['detectable_strength']:.3g}" in capsys.readouterr().out
+    assert "What these data can show" in (tmp_path / "o" / "report.md").read_text()
 
 
 @pytest.mark.parametrize("argv, message", [
