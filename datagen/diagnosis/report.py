@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP
 from datagen.diagnosis.metrics import linear_trend
 from datagen.diagnosis.plots import plot_residual_map, plot_signals
 
@@ -138,11 +139,11 @@ def _detection_lines(ranking: list[dict]) -> list[str]:
     lead = next((r for r in ranking if r.get("detectable_strength") is not None), None)
     if lead is None:
         return []
-    cv = " with every trial held out once" if "crossvalidated" in lead else ""
+    cv = ", with every trial held out once" if "crossvalidated" in lead else ""
     return ["", f"What these data can show: the leading candidate `{lead['effect']}`, fitted at "
             f"{_fmt(lead['strength'])}, would need a strength of about "
             f"{_fmt(lead['detectable_strength'], '.3g')} for its held-out chi^2 drop to reach the "
-            f"rule's threshold{cv} on average. At the fitted strength the drop to expect "
+            f"rule's {MIN_HELDOUT_CHI2_DROP:g} on average{cv}. At the fitted strength the drop to expect "
             f"was {_fmt(lead['expected_heldout_chi2_drop'], '.1f')} +- "
             f"{_fmt(lead['expected_heldout_chi2_drop_sd'], '.1f')}; measured "
             f"{_fmt(lead['heldout_chi2_drop'], '.1f')}. A real effect weaker than that needs "
