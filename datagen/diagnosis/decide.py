@@ -48,7 +48,9 @@ RULE = {
 class Decision:
     accepted: bool
     heldout_reduction: float  # 1 - heldout_error_with / heldout_error_baseline
-    excess_explained: float  # share of the held-out misfit beyond noise that the effect removes
+    # share of the held-out misfit beyond noise that the effect removes; None where the
+    # baseline left none (the rule then floors the excess at one sample's noise)
+    excess_explained: float | None
     heldout_chi2_drop: float  # (RSS_base - RSS_with) / sigma^2 on held-out units
     heldout_chi2_left: float  # RSS_with / sigma^2 - n: the held-out misfit beyond noise left
     reasons: tuple[str, ...]  # why it was rejected (empty when accepted)
@@ -80,7 +82,8 @@ def decide(
     if chi2_drop < MIN_HELDOUT_CHI2_DROP:
         reasons.append(f"held-out chi^2 falls by {chi2_drop:.1f} < {MIN_HELDOUT_CHI2_DROP:g}")
     reasons += estimate_reasons(strength, ci95, allowed)
-    return Decision(not reasons, reduction, float(share), float(chi2_drop), float(left), tuple(reasons))
+    shown = float(share) if heldout_rss_base - n_heldout * sigma**2 > sigma**2 else None
+    return Decision(not reasons, reduction, shown, float(chi2_drop), float(left), tuple(reasons))
 
 
 @dataclass(frozen=True)

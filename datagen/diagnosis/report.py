@@ -186,7 +186,8 @@ def render_markdown(report: dict) -> str:
             + ", ".join(_fmt(f["strength"]) for f in cv["folds"]) + "):",
             f"- held-out error {_fmt(cv['heldout_error_baseline'])} -> {_fmt(cv['heldout_error_with_effect'])}, "
             f"chi^2 drop {_fmt(cv['heldout_chi2_drop'], '.1f')} over {cv['n_values']} values, "
-            f"excess explained {_fmt(cv['heldout_excess_explained'], '.2f')}: "
+            + (f"excess explained {_fmt(cv['heldout_excess_explained'], '.2f')}: "
+               if cv["heldout_excess_explained"] is not None else "no held-out misfit beyond noise: ")
             + ("accepted" if cv["accepted"] else "rejected (" + "; ".join(cv["rejected_because"]) + ")"), ""]
     if report["missing_effect"]:
         lines.append(f"Missing effect: **{report['missing_effect']}**.")

@@ -71,7 +71,10 @@ def test_decision_requires_every_condition():
     # Explains only a third of the excess over noise: not material.
     assert not decide(10 * floor, 7 * floor, **ok).accepted
     # Null data: all misfit is noise; a refit that trims noise is not a discovery.
-    assert not decide(1.0 * floor, 0.99 * floor, **ok).accepted
+    null = decide(1.0 * floor, 0.99 * floor, **ok)
+    assert not null.accepted
+    # ... and there is no share of an excess to report where there is no excess.
+    assert null.excess_explained is None and null.heldout_chi2_drop == pytest.approx(10.0)
     assert not decide(10 * floor, 1.1 * floor, **{**ok, "ci95": (-0.1, 0.7)}).accepted
     assert not decide(10 * floor, 1.1 * floor, **{**ok, "strength": 0.0}).accepted
 
