@@ -204,8 +204,10 @@ def _trial_information(trials, fit_k, held_k, names, problems, refits) -> dict[s
     trial's programme profiled out (one batch: the strength's column on every trial, at the
     numbers of its fit under that strength). Why per trial: the reaches differ, and one
     held-out reach can show several times less of an effect than its share of the values;
-    why at the fitted strength: the stiffness effects grow far from linear (at strength 0
-    a planted gradient of 0.5 predicted a tenth of the held-out chi^2 drop it gave)."""
+    why at the fitted strength: the stiffness effects grow far from linear. Measured on one
+    short held-out reach, a planted gradient of 0.5 lowered the chi^2 by 1548; the
+    information at strength 0 predicted 152, at the fitted strength 258. The figure is a
+    statement about weak effects, where it held (docs/diagnosis.md)."""
     rows, trunks, numbers, shifted, jac = [], [], [], [], []
     for name in names:
         refit, held = refits[name][0], refits[name][1]
