@@ -61,6 +61,11 @@ class StrengthFit:
     programmes: ProgrammeFit
     stopped_behind: bool = False  # the race ended its iterations (see fit_strengths)
 
+    @property
+    def ci95(self) -> tuple[float, float]:
+        """The Wald 95 % interval of the strength (programmes profiled out)."""
+        return (self.strength - 1.96 * self.strength_sd, self.strength + 1.96 * self.strength_sd)
+
 
 @dataclass(frozen=True)
 class EffectProblem:

@@ -164,9 +164,8 @@ def _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classe
     plausible = []
     for name in names:
         refit = refits[name][0]
-        ci = (refit.strength - 1.96 * refit.strength_sd, refit.strength + 1.96 * refit.strength_sd)
-        if name in CANDIDATES and not estimate_reasons(refit.strength, ci, classes[name].allowed):
-            plausible.append((refit.programmes.total_rss, name, ci))
+        if name in CANDIDATES and not estimate_reasons(refit.strength, refit.ci95, classes[name].allowed):
+            plausible.append((refit.programmes.total_rss, name, refit.ci95))
     if not plausible or not folds:
         return None
     _, leader, ci = min(plausible)
@@ -325,10 +324,9 @@ def _run(trials, add, progress) -> dict:
     })
     refits = {}
     for name, refit, held in zip(names, refit_list, held_list):
-        theta, sd = refit.strength, refit.strength_sd
         decision = decide(float(np.sum(base_held.rss)), float(np.sum(held.rss)),
-                          sum(r.size for r in held.residual), sigma, theta,
-                          (theta - 1.96 * sd, theta + 1.96 * sd), classes[name].allowed)
+                          sum(r.size for r in held.residual), sigma, refit.strength,
+                          refit.ci95, classes[name].allowed)
         refits[name] = (refit, held, decision, *screens[name])
     steps.update(len(names))
     crossvalidation = _crossvalidate_leader(trials, fit_k, held_k, names, refits, problems, classes,
@@ -356,7 +354,7 @@ def _run(trials, add, progress) -> dict:
         ranking.append({
             "effect": name, "score": decision.heldout_reduction, "screen_score_nR2": score,
             "screen_strength": one_step, "strength": refit.strength,
-            "ci95": [refit.strength - 1.96 * refit.strength_sd, refit.strength + 1.96 * refit.strength_sd],
+            "ci95": list(refit.ci95),
             "error": err["error"], "excess_rms_mm": err["excess_rms_mm"],
             "heldout_error": held_err["error"], "heldout_excess_rms_mm": held_err["excess_rms_mm"],
             "heldout_chi2_per_dof": held_err["chi2_per_dof"],

@@ -76,11 +76,11 @@ def time_blocks(unit_sizes: list[int], per_unit: int = BLOCKS_PER_UNIT) -> list[
     return blocks
 
 
-def robust_ci95(result, name: str, blocks: list[slice]) -> tuple[float, float]:
-    """The wider of the white-noise (Wald) and the block-robust 95 % intervals."""
+def robust_stderr(result, name: str, blocks: list[slice]) -> float:
+    """The larger of the white-noise (Wald) and the block-robust standard errors; the
+    strength's 95 % interval is its value +- 1.959964 times this."""
     i = result.names.index(name)
-    sd = max(result.stderr[i], block_robust_stderr(result, blocks)[i])
-    return float(result.x[i] - 1.959964 * sd), float(result.x[i] + 1.959964 * sd)
+    return float(max(result.stderr[i], block_robust_stderr(result, blocks)[i]))
 
 
 def _errors(adapter, result, units) -> dict:
@@ -166,10 +166,11 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     refits = {}
     for name, result, y_held in zip(names, fitted, held_predictions):
         held = _Held(held_data - y_held[0], y_held[0])
-        strength, ci = result.value(name), robust_ci95(result, name, blocks)
+        strength, sd = result.value(name), robust_stderr(result, name, blocks)
+        ci = (strength - 1.959964 * sd, strength + 1.959964 * sd)
         decision = decide(base_held.rss, float(held.residual @ held.residual), held.residual.size,
                           adapter.sigma, strength, ci, classes[name].allowed)
-        refits[name] = (result, held, decision)
+        refits[name] = (result, held, decision, sd, ci)
     steps.update(len(names))
     steps.close()
 
@@ -178,11 +179,10 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     n_fit_values, n_held_values = adapter.data(fit_units).size, held_data.size
     ranking = []
     for name in adapter.candidates:
-        result, held, decision = refits[name]
+        result, held, decision, sd, ci = refits[name]
         s = screens[name]
-        ci = robust_ci95(result, name, blocks)
-        info = heldout_information(result.value(name), (ci[1] - ci[0]) / (2 * 1.959964), n_fit_values,
-                                   [n_held_values], n_fit_values + n_held_values)
+        info = heldout_information(result.value(name), sd, n_fit_values, [n_held_values],
+                                   n_fit_values + n_held_values)
         ranking.append({
             "effect": name,
             "score": decision.heldout_reduction,
@@ -211,11 +211,11 @@ def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
     curves = {"baseline": adapter.curves(fit_units + held_units,
                                          np.concatenate([base.prediction, base_held.prediction]))}
     if chosen is not None:
-        result, held, decision = refits[chosen]
+        result, held, decision, _, ci = refits[chosen]
         with_effect = {
             "effect": chosen,
             "strength": result.value(chosen),
-            "ci95": list(robust_ci95(result, chosen, blocks)),
+            "ci95": list(ci),
             **_errors(adapter, result, fit_units),
             "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
             "heldout_chi2_per_dof": chi2_per_dof(held.residual, adapter.sigma, 0),
