@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 # Order is the order shown in ``trunklab --help``.
 COMMAND_FAMILIES = (
@@ -43,9 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
     for family in COMMAND_FAMILIES:
         try:
-            module = importlib.import_module(f"datagen.commands.{family}")
+            module = importlib.import_module(f"trunklab.datagen.commands.{family}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"datagen.commands.{family}":
+            if exc.name == f"trunklab.datagen.commands.{family}":
                 continue  # that family is not part of this build
             raise
         module.register(sub)
@@ -66,6 +67,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("trunklab: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader left (``trunklab sweep show F | head``): what it wanted was printed.
+        # Point stdout at /dev/null so the interpreter's final flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 
 def train_surrogate(*args, **kwargs) -> dict:
-    from surrogates.train import train_surrogate as _train
+    from trunklab.surrogates.train import train_surrogate as _train
 
     return _train(*args, **kwargs)
 
 
 def evaluate_surrogate(*args, **kwargs) -> dict:
-    from surrogates.evaluate import evaluate_surrogate as _evaluate
+    from trunklab.surrogates.evaluate import evaluate_surrogate as _evaluate
 
     return _evaluate(*args, **kwargs)
 

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from surrogates.data import SampleSplit, encode, iter_columns
-from surrogates.database import Database
-from surrogates.features import Normaliser, block_slices
-from surrogates.models.base import SurrogateSpec
+from trunklab.surrogates.data import SampleSplit, encode, iter_columns
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.features import Normaliser, block_slices
+from trunklab.surrogates.models.base import SurrogateSpec
 
 
 def fit_output_basis(db: Database, spec: SurrogateSpec, fractions: SampleSplit,
@@ -94,7 +94,7 @@ class Expansion:
     ``per:COL``, the division undone inside the same matmul: ``y = f (c @ B + m) =
     [f c, f] @ [B; m]``, so the 4000 samples of a series are written once. All other blocks
     together are one small float64 matmul, then decoded as in
-    :func:`surrogates.features.decode_blocks`.
+    :func:`trunklab.surrogates.features.decode_blocks`.
     """
 
     def __init__(self, basis: np.ndarray, output_norm: Normaliser, blocks, device="cpu"):
@@ -127,7 +127,7 @@ class Expansion:
     def decode(self, reduced, columns) -> dict:
         import torch
 
-        from surrogates.features import decode_blocks
+        from trunklab.surrogates.features import decode_blocks
 
         out = {}
         for column, rows, matrix, per in self.series:

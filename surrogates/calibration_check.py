@@ -1,10 +1,10 @@
 """The human inverse surrogate as a calibrator, checked against the optimiser on P1 and P2.
 
-For every consistent row of the shipped Table 2 (seed 000; the rows ``datagen.human.table``
+For every consistent row of the shipped Table 2 (seed 000; the rows ``trunklab.datagen.human.table``
 flags as inconsistent are skipped, as the optimiser skips them), the surrogate gets the
 row's measured features (d0, ωn, ε at its force level) and the subject's Table-1
 anthropometrics, and returns (stiffness scale, mass scale, damping ratio). The optimiser
-(:func:`datagen.human.calibration.fit_parameters`, least squares on the FE model) fits the same
+(:func:`trunklab.datagen.human.calibration.fit_parameters`, least squares on the FE model) fits the same
 row. Reported: the relative difference per parameter, and both times per subject-row, timed
 one row at a time (a calibrator is used one subject at a time).
 """
@@ -15,13 +15,13 @@ import time
 
 import numpy as np
 
-from surrogates.checkpoint import Surrogate
+from trunklab.surrogates.checkpoint import Surrogate
 
 PARAMETERS = ("stiffness_scale", "mass_scale", "damping_ratio")
 
 
 def _surrogate_columns(surrogate: Surrogate, row: dict, anthropometry) -> dict:
-    from datagen.human.excitation import DEFAULT_RISE_TIME_S
+    from trunklab.datagen.human.excitation import DEFAULT_RISE_TIME_S
 
     known = {
         "d0_mm": row["overshoot_d0_mm"],
@@ -40,9 +40,9 @@ def _surrogate_columns(surrogate: Surrogate, row: dict, anthropometry) -> dict:
 def compare_with_calibration(surrogate: Surrogate, max_rows: int | None = None) -> dict:
     import torch
 
-    from datagen.human.anthropometry import subject_anthropometry
-    from datagen.human.calibration import fit_parameters
-    from datagen.human.table import SHIPPED_TABLE2, check_row, load_table
+    from trunklab.datagen.human.anthropometry import subject_anthropometry
+    from trunklab.datagen.human.calibration import fit_parameters
+    from trunklab.datagen.human.table import SHIPPED_TABLE2, check_row, load_table
 
     missing = [b.column for b in surrogate.spec.inputs if b.column not in (
         "d0_mm", "wn_Hz", "damping_ratio_identified", "force_max_N", "age_y", "mass_kg",

@@ -5,7 +5,7 @@ Layout of ``CKPT_DIR``:
 - ``config.json``: the surrogate spec (columns, transforms, network size), the training
   settings, the database's model, schema version and content hash, and the format version;
 - ``weights.pt``: a plain dict of tensors (network state, the normalisation statistics and
-  the output basis of :mod:`surrogates.basis`),
+  the output basis of :mod:`trunklab.surrogates.basis`),
   written by ``torch.save`` and read back only with ``torch.load(weights_only=True)`` so a
   checkpoint can never run code;
 - ``metrics.json``: the loss curves, the early-stopping epoch and the held-out metrics.
@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from datagen.errors import InputError
-from surrogates.database import SUPPORTED_SCHEMA_VERSIONS
-from surrogates.features import Columns, Normaliser, encode_blocks
-from surrogates.models.base import SurrogateSpec
-from surrogates.models.network import SurrogateNet
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.database import SUPPORTED_SCHEMA_VERSIONS
+from trunklab.surrogates.features import Columns, Normaliser, encode_blocks
+from trunklab.surrogates.models.base import SurrogateSpec
+from trunklab.surrogates.models.network import SurrogateNet
 
 CHECKPOINT_FORMAT = 2  # 2: the network predicts reduced outputs through ``output_basis``
 
@@ -37,7 +37,7 @@ CHECKPOINT_FORMAT = 2  # 2: the network predicts reduced outputs through ``outpu
 class Surrogate:
     """A trained network with the spec, statistics and output basis that give its numbers a
     meaning. Prediction runs under ``torch.inference_mode``: the float32 network, then the
-    expansion of its reduced outputs (:class:`surrogates.basis.Expansion`)."""
+    expansion of its reduced outputs (:class:`trunklab.surrogates.basis.Expansion`)."""
 
     spec: SurrogateSpec
     net: SurrogateNet
@@ -56,7 +56,7 @@ class Surrogate:
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
         """Encoded inputs → encoded outputs (both un-normalised), float64: the plain path
-        (expand, un-normalise, then :func:`~surrogates.features.decode_blocks`) that
+        (expand, un-normalise, then :func:`~trunklab.surrogates.features.decode_blocks`) that
         :meth:`predict` folds into fewer, faster steps."""
         with torch.inference_mode():
             reduced = self._reduced(x).double().cpu().numpy()
@@ -66,8 +66,8 @@ class Surrogate:
         """Physical input columns → physical output columns (SI, the database's units).
 
         A series in a basis comes back as float32 (as the databases store series), made by
-        one matmul (:class:`surrogates.basis.Expansion`); other outputs as float64."""
-        from surrogates.basis import Expansion
+        one matmul (:class:`trunklab.surrogates.basis.Expansion`); other outputs as float64."""
+        from trunklab.surrogates.basis import Expansion
 
         x = encode_blocks(self.spec.inputs, columns)
         device = next(self.net.parameters()).device

@@ -25,10 +25,10 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.dataset as ds
 
-from datagen.errors import InputError
-from surrogates.database import Database
-from surrogates.features import Columns, Normaliser, RunningMoments, encode_blocks
-from surrogates.models.base import SurrogateSpec
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.features import Columns, Normaliser, RunningMoments, encode_blocks
+from trunklab.surrogates.models.base import SurrogateSpec
 
 SPLITS = ("train", "val", "test")
 

@@ -5,7 +5,7 @@ and ``stats.json``. Its Arrow schema carries the key-value metadata ``trunklab.s
 ``trunklab.model`` (human|elephant), ``trunklab.inputs``, ``trunklab.outputs`` and
 ``trunklab.series`` (JSON lists of column names) and ``trunklab.provenance`` (JSON).
 :func:`open_database` checks that contract and returns a :class:`Database`; every violation is
-an :class:`~datagen.errors.InputError` naming the field.
+an :class:`~trunklab.datagen.errors.InputError` naming the field.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.dataset as ds
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.families import family_names
 
 #: The database schema versions this package reads.
 #: Version 1 elephant databases store only the unsigned curvature norm, which the elephant
@@ -103,8 +104,8 @@ def open_database(path: str | Path, expect_model: str | None = None) -> Database
             f"(supported: {', '.join(SUPPORTED_SCHEMA_VERSIONS)})"
         )
     model = meta.get("model")
-    if model not in ("human", "elephant"):
-        raise InputError(f"--db {path}: trunklab.model {model!r} is not human or elephant")
+    if model not in family_names():
+        raise InputError(f"--db {path}: trunklab.model {model!r} is not one of {', '.join(family_names())}")
     if expect_model is not None and model != expect_model:
         raise InputError(f"--db {path}: holds the {model} model, not {expect_model}")
 

@@ -2,14 +2,14 @@
 
 Both inverses get the same desired shapes: the final per-segment curvature and length of
 held-out trials of the database. The linear laws (seed 001, Equations 12–14; fitted by
-:func:`datagen.elephant.laws.fit_stereotypical_laws` on the training split, inverted per
-segment by :func:`~datagen.elephant.laws.invert_laws`) and the surrogate each return forces;
+:func:`trunklab.datagen.elephant.laws.fit_stereotypical_laws` on the training split, inverted per
+segment by :func:`~trunklab.datagen.elephant.laws.invert_laws`) and the surrogate each return forces;
 each force set then drives the rod model on the trial's own trunk and task, and the
 curvature it reaches is compared with the desired one, per segment (MAE in deg/m). The same
 trials driven with their recorded forces give the floor (zero up to solver determinism).
 
 A segment where the surrogate's MAE is below the laws' is a place where the higher-order
-(nonlinear, whole-trunk) law helps; the quadratic laws of :mod:`datagen.elephant.laws` are
+(nonlinear, whole-trunk) law helps; the quadratic laws of :mod:`trunklab.datagen.elephant.laws` are
 the same question asked of a per-segment polynomial.
 """
 
@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from surrogates.data import load_split
-from surrogates.features import Columns
-from surrogates.models.elephant_forward import FORCES
+from trunklab.surrogates.data import load_split
+from trunklab.surrogates.features import Columns
+from trunklab.surrogates.models.elephant_forward import FORCES
 
 CURVATURE, LENGTH = "curvature_signed_deg_per_m", "segment_length_m"  # signed: > 0 dorsal
 
@@ -28,7 +28,7 @@ class StereotypicalLawsBaseline:
     """The paper's laws, fitted on training rows: ``forces(columns) -> Columns``.
 
     ``order=1``: Eqs. 12-14 as published, inverted by one 3 x 3 solve per segment.
-    ``order=2``: the quadratic laws of :func:`datagen.elephant.laws.fit_quadratic_laws`,
+    ``order=2``: the quadratic laws of :func:`trunklab.datagen.elephant.laws.fit_quadratic_laws`,
     inverted by Newton iteration started from the linear laws' forces; ``converged_`` says
     where the iteration met its tolerance after the last ``forces`` call.
     """
@@ -37,7 +37,7 @@ class StereotypicalLawsBaseline:
         self.order = order
 
     def fit(self, train: Columns) -> "StereotypicalLawsBaseline":
-        from datagen.elephant.laws import fit_quadratic_laws, fit_stereotypical_laws
+        from trunklab.datagen.elephant.laws import fit_quadratic_laws, fit_stereotypical_laws
 
         forces = np.stack([train[name] for name in FORCES], axis=-1)  # (n, seg, [dFL, FmL, FR])
         self.laws_ = fit_stereotypical_laws(train[CURVATURE], train[LENGTH], forces)
@@ -46,7 +46,7 @@ class StereotypicalLawsBaseline:
         return self
 
     def forces(self, desired: Columns) -> Columns:
-        from datagen.elephant.laws import invert_laws, invert_quadratic_laws
+        from trunklab.datagen.elephant.laws import invert_laws, invert_quadratic_laws
 
         out = invert_laws(self.laws_, desired[CURVATURE], desired[LENGTH])
         if self.order == 2:

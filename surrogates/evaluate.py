@@ -2,16 +2,16 @@
 
 ``evaluate_surrogate(ckpt_dir, db_dir)`` returns (and ``trunklab surrogate eval`` writes):
 
-- ``heldout``: a relative error per output (:mod:`surrogates.metrics`); for human-forward
+- ``heldout``: a relative error per output (:mod:`trunklab.surrogates.metrics`); for human-forward
   ``t8_series_rel_l2``, ``d0_rel`` and ``wn_rel`` among them;
 - ``regions``: the headline error per tercile of each input, and the weakest region;
 - ``speedup_vs_physics``: the physics' time per row over the surrogate's, both on the same
-  held-out rows, timed side by side (:mod:`surrogates.timing`); for an inverse surrogate the
+  held-out rows, timed side by side (:mod:`trunklab.surrogates.timing`); for an inverse surrogate the
   physics is the forward simulation of the same rows, the least a physics-based inverse must
   run, and usually many times over;
 - for elephant-inverse, ``curvature_mae_surrogate`` and ``curvature_mae_linear_laws`` per
   segment: both force sets drive the physics on the same held-out trials and the reached
-  curvature is compared with the desired one (:mod:`surrogates.drive`);
+  curvature is compared with the desired one (:mod:`trunklab.surrogates.drive`);
 - ``plot``: a PNG of surrogate against physics.
 
 The held-out set is the checkpoint's test split, re-derived from the sample ids, so it holds
@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import InputError
-from surrogates.checkpoint import load_surrogate, write_metrics
-from surrogates.data import SampleSplit, load_split
-from surrogates.database import open_database
-from surrogates.metrics import heldout_errors, per_sample_error, region_errors
-from surrogates.models.base import check_columns
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.checkpoint import load_surrogate, write_metrics
+from trunklab.surrogates.data import SampleSplit, load_split
+from trunklab.surrogates.database import open_database
+from trunklab.surrogates.metrics import heldout_errors, per_sample_error, region_errors
+from trunklab.surrogates.models.base import check_columns
 
 #: Held-out rows timed against the physics, per model (see ``max_physics_rows``).
 TIMING_ROWS = {"human": 512, "elephant": 32}
@@ -48,9 +48,9 @@ def evaluate_surrogate(
 ) -> dict:
     """Held-out metrics of a checkpoint on a database (see the module docstring).
 
-    ``physics``: a backend (:mod:`surrogates.physics`); default, the sweep that made the
+    ``physics``: a backend (:mod:`trunklab.surrogates.physics`); default, the sweep that made the
     database. ``linear_laws``: the stereotypical-law baseline for elephant-inverse; default,
-    the laws of :mod:`datagen.elephant` fitted on the training split. ``max_physics_rows``: how
+    the laws of :mod:`trunklab.datagen.elephant` fitted on the training split. ``max_physics_rows``: how
     many held-out rows are timed (default :data:`TIMING_ROWS` of the model: every held-out row
     up to 512 for the millisecond human FE model, 32 for the rod model, which takes a good part
     of a second per row). ``keep_arrays`` adds the
@@ -72,7 +72,7 @@ def evaluate_surrogate(
     check_columns(spec, db)
     fractions = SampleSplit(**surrogate.config["split"])
     if physics is None:
-        from surrogates.physics import SweepPhysics
+        from trunklab.surrogates.physics import SweepPhysics
 
         physics = SweepPhysics(db)
     needed = tuple(c for c in getattr(physics, "columns_needed", ()) if db.has(c))
@@ -93,7 +93,7 @@ def evaluate_surrogate(
         "regions": region_errors(spec.inputs, truth, headline),
     }
 
-    from surrogates.timing import time_against_physics
+    from trunklab.surrogates.timing import time_against_physics
 
     rows = _first_rows(truth, max_physics_rows or TIMING_ROWS[spec.model])
     timing = time_against_physics(
@@ -103,15 +103,15 @@ def evaluate_surrogate(
     result["speedup_vs_physics"] = timing["speedup"]
 
     if spec.name == "elephant-inverse":
-        from surrogates.drive import compare_with_linear_laws
+        from trunklab.surrogates.drive import compare_with_linear_laws
 
         result.update(compare_with_linear_laws(db, surrogate, fractions, truth, physics, linear_laws))
     if spec.name == "human-inverse":
-        from surrogates.calibration_check import compare_with_calibration
+        from trunklab.surrogates.calibration_check import compare_with_calibration
 
         result["calibration_check"] = compare_with_calibration(surrogate)
 
-    from surrogates.plots import plot_against_physics
+    from trunklab.surrogates.plots import plot_against_physics
 
     plot = Path(plot_path) if plot_path else Path(ckpt_dir) / "eval.png"
     plot_against_physics(spec, truth, prediction, result, plot)

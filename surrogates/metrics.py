@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from surrogates.features import Block, Columns
+from trunklab.surrogates.features import Block, Columns
 
 #: Short names of the contract's keys (``trunklab surrogate eval`` → ``heldout``).
 ALIASES = {

@@ -19,9 +19,9 @@ from typing import Protocol
 
 import numpy as np
 
-from datagen.errors import InputError
-from surrogates.database import Database
-from surrogates.features import Columns
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.features import Columns
 
 
 class PhysicsBackend(Protocol):
@@ -31,9 +31,9 @@ class PhysicsBackend(Protocol):
 
 def _candidate_definitions(db: Database) -> list[Path]:
     local = [db.path / name for name in ("definition.toml", "sweep.toml")]
-    import sweeps
+    import trunklab.sweeps
 
-    shipped = sorted(Path(sweeps.__file__).parent.glob("**/*.toml"))
+    shipped = sorted(Path(trunklab.sweeps.__file__).parent.glob("**/*.toml"))
     return [p for p in (*local, *shipped) if p.is_file()]
 
 
@@ -56,8 +56,8 @@ class SweepPhysics:
     """Rerun rows through the sweep adapter of the definition that made the database."""
 
     def __init__(self, db: Database):
-        from sweeps.adapters import get_adapter
-        from sweeps.definition import load_definition
+        from trunklab.sweeps.adapters import get_adapter
+        from trunklab.sweeps.definition import load_definition
 
         self.db = db
         self.adapter = get_adapter(db.model)
@@ -96,7 +96,7 @@ class SweepPhysics:
                     calls.setdefault((int(condition_ids[r]),), []).append((samples[r], [r]))
         results: list[dict | None] = [None] * len(samples)
         self.rows_computed = 0
-        from sweeps.execution import single_threaded_blas
+        from trunklab.sweeps.execution import single_threaded_blas
 
         for cids, members in calls.items():
             conditions = [dict(self.conditions[c]) for c in cids]

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogates.features import Columns
-from surrogates.metrics import per_sample_error
-from surrogates.models.base import SurrogateSpec
+from trunklab.surrogates.features import Columns
+from trunklab.surrogates.metrics import per_sample_error
+from trunklab.surrogates.models.base import SurrogateSpec
 
 
 def plot_against_physics(

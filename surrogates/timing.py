@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from surrogates.checkpoint import Surrogate
-from surrogates.features import Columns
+from trunklab.surrogates.checkpoint import Surrogate
+from trunklab.surrogates.features import Columns
 
 
 def time_surrogate_call(surrogate: Surrogate, rows: Columns, min_seconds: float = 0.2) -> float:

@@ -13,6 +13,7 @@ faster).
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable
@@ -20,15 +21,15 @@ from typing import Callable
 import numpy as np
 import torch
 
-from surrogates.basis import fit_output_basis, reduced_weights
-from surrogates.checkpoint import Surrogate, save_checkpoint
-from surrogates.data import encode, iter_columns, iter_minibatches, load_split, split_for
-from surrogates.data import split_statistics
-from surrogates.database import open_database
-from surrogates.features import block_slices
-from surrogates.metrics import heldout_errors
-from surrogates.models import build_spec
-from surrogates.models.network import SurrogateNet
+from trunklab.surrogates.basis import fit_output_basis, reduced_weights
+from trunklab.surrogates.checkpoint import Surrogate, save_checkpoint
+from trunklab.surrogates.data import encode, iter_columns, iter_minibatches, load_split, split_for
+from trunklab.surrogates.data import split_statistics
+from trunklab.surrogates.database import open_database
+from trunklab.surrogates.features import block_slices
+from trunklab.surrogates.metrics import heldout_errors
+from trunklab.surrogates.models import build_spec
+from trunklab.surrogates.models.network import SurrogateNet
 
 EpochCallback = Callable[[int, float, float], None]
 
@@ -63,6 +64,121 @@ def pick_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+class _Feed:
+    """The training and validation rows as float32 tensors in the network's coordinates
+    (normalised inputs; normalised outputs in the reduced basis): kept in memory when the
+    two splits fit in ``cache_limit_bytes``, else streamed from the database each epoch."""
+
+    def __init__(self, db, spec, fractions, counts, input_norm, output_norm, basis, cfg, device):
+        self.db, self.spec, self.fractions, self.cfg, self.device = db, spec, fractions, cfg, device
+        self.input_norm, self.output_norm, self.basis = input_norm, output_norm, basis
+        row_bytes = 8 * (spec.n_inputs + len(basis))
+        self.cached = (counts["train"] + counts["val"]) * row_bytes <= cfg.cache_limit_bytes
+        if self.cached:
+            self.train_x, self.train_y = self.tensors(*load_split(db, spec, "train", fractions)[:2])
+            self.val_x, self.val_y = self.tensors(*load_split(db, spec, "val", fractions)[:2])
+
+    def tensors(self, x, y):
+        return (
+            torch.as_tensor(self.input_norm.apply(x), dtype=torch.float32, device=self.device),
+            torch.as_tensor(self.output_norm.apply(y) @ self.basis.T, dtype=torch.float32, device=self.device),
+        )
+
+    def train_batches(self, rng):
+        if self.cached:
+            perm = torch.as_tensor(rng.permutation(len(self.train_x)), device=self.device)
+            for start in range(0, len(perm), self.cfg.batch_size):
+                idx = perm[start : start + self.cfg.batch_size]
+                yield self.train_x[idx], self.train_y[idx]
+        else:
+            for x, y in iter_minibatches(self.db, self.spec, self.fractions, rng, self.cfg.batch_size):
+                yield self.tensors(x, y)
+
+    def val_batches(self):
+        if self.cached:
+            yield self.val_x, self.val_y
+        else:
+            for columns in iter_columns(self.db, self.spec, "val", self.fractions):
+                yield self.tensors(*encode(self.spec, columns))
+
+
+@dataclass
+class _Fit:
+    history: dict
+    best_val_loss: float
+    best_epoch: int
+    seconds: float
+
+
+@contextmanager
+def _deterministic_torch(threads: int):
+    """Deterministic algorithms and a fixed thread count inside; the caller's settings after."""
+    previous_determinism = torch.are_deterministic_algorithms_enabled()
+    previous_threads = torch.get_num_threads()
+    torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.use_deterministic_algorithms(previous_determinism)
+        torch.set_num_threads(previous_threads)
+
+
+def _fit(net, feed: _Feed, weights, cfg: TrainConfig, rng, bar, on_epoch) -> _Fit:
+    """AdamW with a cosine schedule; early stopping keeps the best validation epoch's weights
+    (loaded into ``net`` on return)."""
+    optimiser = torch.optim.AdamW(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=cfg.epochs, eta_min=cfg.min_learning_rate)
+    history = {"train_loss": [], "val_loss": []}
+    best = (np.inf, 0, None)
+    started = time.perf_counter()
+    for epoch in range(1, cfg.epochs + 1):
+        net.train()
+        total, n = 0.0, 0
+        for x, y in feed.train_batches(rng):
+            optimiser.zero_grad()
+            loss = _loss(net(x), y, weights)
+            loss.backward()
+            optimiser.step()
+            total += float(loss.detach()) * len(x)
+            n += len(x)
+        schedule.step()
+        train_loss = total / max(n, 1)
+        val_loss = _evaluate_loss(net, feed.val_batches(), weights)
+        history["train_loss"].append(train_loss)
+        history["val_loss"].append(val_loss)
+        if on_epoch is not None:
+            on_epoch(epoch, train_loss, val_loss)
+        if val_loss < best[0]:
+            best = (val_loss, epoch, {k: v.detach().clone() for k, v in net.state_dict().items()})
+        bar.update(1)
+        bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}")
+        if epoch - best[1] >= cfg.patience:
+            break
+    bar.close()
+    seconds = time.perf_counter() - started
+    net.load_state_dict(best[2])
+    net.eval()
+    return _Fit(history, best[0], best[1], seconds)
+
+
+def _checkpoint_config(model_name, cfg, fractions, db, device) -> dict:
+    return {
+        "surrogate": model_name,
+        "train": asdict(cfg),
+        "split": {"test_cut": fractions.test_cut, "val_cut": fractions.val_cut},
+        "database": {
+            "path": str(db.path),
+            "model": db.model,
+            "schema_version": db.schema_version,
+            "content_sha256": db.content_sha256,
+            "group_column": db.group_column,
+        },
+        "device": device,
+        "torch_version": torch.__version__,
+    }
+
+
 def train_surrogate(
     db_dir,
     model_name: str,
@@ -83,7 +199,7 @@ def train_surrogate(
         epochs = DEFAULT_EPOCHS.get(model_name, cfg.epochs)
     cfg = replace(cfg, seed=seed, epochs=int(epochs))
     if cfg.epochs < 1:
-        from datagen.errors import InputError
+        from trunklab.datagen.errors import InputError
 
         raise InputError(f"--epochs {cfg.epochs}: must be at least 1")
     db = open_database(db_dir)
@@ -93,122 +209,33 @@ def train_surrogate(
     basis, basis_report = fit_output_basis(db, spec, fractions, output_norm)
     device = pick_device()
 
-    previous_determinism = torch.are_deterministic_algorithms_enabled()
-    previous_threads = torch.get_num_threads()
-    torch.use_deterministic_algorithms(True)
-    torch.set_num_threads(cfg.cpu_threads)
-    try:
+    with _deterministic_torch(cfg.cpu_threads):
         torch.manual_seed(cfg.seed)
         rng = np.random.default_rng(cfg.seed)
         net = SurrogateNet(spec.n_inputs, len(basis), spec.hidden).to(device)
-        # Trained in the reduced coordinates of the output basis (surrogates.basis).
+        # Trained in the reduced coordinates of the output basis (trunklab.surrogates.basis).
         weights = torch.as_tensor(reduced_weights(basis, _column_weights(spec)),
                                   dtype=torch.float32, device=device)
-        row_bytes = 8 * (spec.n_inputs + len(basis))
-        cached = (counts["train"] + counts["val"]) * row_bytes <= cfg.cache_limit_bytes
-
-        def tensors(x, y):
-            return (
-                torch.as_tensor(input_norm.apply(x), dtype=torch.float32, device=device),
-                torch.as_tensor(output_norm.apply(y) @ basis.T, dtype=torch.float32, device=device),
-            )
-
-        if cached:
-            train_x, train_y = tensors(*load_split(db, spec, "train", fractions)[:2])
-            val_x, val_y = tensors(*load_split(db, spec, "val", fractions)[:2])
-
-        def train_batches():
-            if cached:
-                perm = torch.as_tensor(rng.permutation(len(train_x)), device=device)
-                for start in range(0, len(perm), cfg.batch_size):
-                    idx = perm[start : start + cfg.batch_size]
-                    yield train_x[idx], train_y[idx]
-            else:
-                for x, y in iter_minibatches(db, spec, fractions, rng, cfg.batch_size):
-                    yield tensors(x, y)
-
-        def val_batches():
-            if cached:
-                yield val_x, val_y
-            else:
-                for columns in iter_columns(db, spec, "val", fractions):
-                    yield tensors(*encode(spec, columns))
-
-        optimiser = torch.optim.AdamW(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
-            optimiser, T_max=cfg.epochs, eta_min=cfg.min_learning_rate
-        )
-        history = {"train_loss": [], "val_loss": []}
-        best = (np.inf, 0, None)
-        started = time.perf_counter()
-        bar = _progress(cfg.epochs, f"train {model_name}", progress)
-        for epoch in range(1, cfg.epochs + 1):
-            net.train()
-            total, n = 0.0, 0
-            for x, y in train_batches():
-                optimiser.zero_grad()
-                loss = _loss(net(x), y, weights)
-                loss.backward()
-                optimiser.step()
-                total += float(loss.detach()) * len(x)
-                n += len(x)
-            schedule.step()
-            train_loss = total / max(n, 1)
-            val_loss = _evaluate_loss(net, val_batches(), weights)
-            history["train_loss"].append(train_loss)
-            history["val_loss"].append(val_loss)
-            if on_epoch is not None:
-                on_epoch(epoch, train_loss, val_loss)
-            if val_loss < best[0]:
-                state = {k: v.detach().clone() for k, v in net.state_dict().items()}
-                best = (val_loss, epoch, state)
-            bar.update(1)
-            bar.set_postfix(train=f"{train_loss:.2e}", val=f"{val_loss:.2e}")
-            if epoch - best[1] >= cfg.patience:
-                break
-        bar.close()
-        seconds = time.perf_counter() - started
-        net.load_state_dict(best[2])
-        net.eval()
-
-        surrogate = Surrogate(
-            spec=spec,
-            net=net,
-            input_norm=input_norm,
-            output_norm=output_norm,
-            output_basis=basis,
-            config={
-                "surrogate": model_name,
-                "train": asdict(cfg),
-                "split": {"test_cut": fractions.test_cut, "val_cut": fractions.val_cut},
-                "database": {
-                    "path": str(db.path),
-                    "model": db.model,
-                    "schema_version": db.schema_version,
-                    "content_sha256": db.content_sha256,
-                    "group_column": db.group_column,
-                },
-                "device": device,
-                "torch_version": torch.__version__,
-            },
-        )
+        feed = _Feed(db, spec, fractions, counts, input_norm, output_norm, basis, cfg, device)
+        fitted = _fit(net, feed, weights, cfg, rng, _progress(cfg.epochs, f"train {model_name}", progress),
+                      on_epoch)
+        surrogate = Surrogate(spec=spec, net=net, input_norm=input_norm, output_norm=output_norm,
+                              output_basis=basis,
+                              config=_checkpoint_config(model_name, cfg, fractions, db, device))
         _, _, raw_test = load_split(db, spec, "test", fractions)
         test_errors = heldout_errors(spec.outputs, surrogate.predict(raw_test), raw_test)
-    finally:
-        torch.use_deterministic_algorithms(previous_determinism)
-        torch.set_num_threads(previous_threads)
     metrics = {
         "surrogate": model_name,
         "rows": counts,
-        "epochs_run": len(history["val_loss"]),
-        "best_epoch": best[1],
-        "best_val_loss": best[0],
-        "train_seconds": seconds,
+        "epochs_run": len(fitted.history["val_loss"]),
+        "best_epoch": fitted.best_epoch,
+        "best_val_loss": fitted.best_val_loss,
+        "train_seconds": fitted.seconds,
         "device": device,
-        "cached_in_memory": cached,
+        "cached_in_memory": feed.cached,
         "output_basis": basis_report,
         "heldout": test_errors,
-        "history": history,
+        "history": fitted.history,
     }
     save_checkpoint(Path(out_dir), surrogate, metrics)
     return metrics
@@ -237,6 +264,6 @@ def _evaluate_loss(net, batches, weights) -> float:
 
 
 def _progress(total: int, desc: str, enabled: bool):
-    from tqdm import tqdm
+    from trunklab.datagen.progress import progress_bar
 
-    return tqdm(total=total, desc=desc, disable=not enabled, leave=False)
+    return progress_bar(total=total, desc=desc, enabled=enabled, leave=False)

@@ -1,11 +1,14 @@
 """Sweep definitions: TOML files validated on load into a frozen :class:`Definition`.
 
 ``load_definition(path)`` parses with ``tomllib``, rejects unknown keys, checks every value's
-type and physical range, and raises :class:`~datagen.errors.InputError` whose message names
+type and physical range, and raises :class:`~trunklab.datagen.errors.InputError` whose message names
 the file and the key path (``quickstart.toml: parameters.damping_ratio.hi: ...``). Nothing in
 a definition is ever evaluated as code. The format is documented key by key in
 docs/sweeps.md; the model-specific tables ``[base]``, ``[task]`` and ``[outputs]`` are read by
-the model's adapter (``sweeps/adapters``).
+the model's adapter (``sweeps/adapters``). ``[plugins] modules = [...]`` names the modules or
+Python files (relative to the definition's folder) that define the user's own effects; only
+those are imported, before ``[parameters]`` and ``[effects]`` are read, and the sweep's
+workers import the same list before their first shard.
 """
 
 from __future__ import annotations
@@ -14,13 +17,13 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from datagen.errors import InputError
-from datagen.io.provenance import sha256_bytes
-from sweeps.adapters import MODELS, Adapter, get_adapter
-from sweeps.correlation import correlation_matrix, is_positive_definite
-from sweeps.distributions import Distribution, Fixed, parse_distribution
-from sweeps.keys import Table
-from sweeps.samplers import SAMPLERS
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io.provenance import sha256_bytes
+from trunklab.sweeps.adapters import MODELS, Adapter, get_adapter
+from trunklab.sweeps.correlation import correlation_matrix, is_positive_definite
+from trunklab.sweeps.distributions import Distribution, Fixed, parse_distribution
+from trunklab.sweeps.keys import Table
+from trunklab.sweeps.samplers import SAMPLERS
 
 DEFAULT_SEED = 0
 DEFAULT_SAMPLER = "sobol"
@@ -41,6 +44,7 @@ class Definition:
     parameters: tuple[tuple[str, Distribution], ...]
     correlations: tuple[tuple[str, str, float], ...]
     effects: tuple[tuple[str, float], ...]  # fixed strengths from [effects]
+    plugins: tuple[str, ...] = ()  # effect modules and files (absolute) that workers import
     base: dict = field(default_factory=dict)
     task: dict = field(default_factory=dict)
     outputs: dict = field(default_factory=dict)
@@ -84,6 +88,7 @@ def parse_definition(data: dict, path: Path, sha256: str, adapter: Adapter | Non
     sampler = sweep.take_str("sampler", default=DEFAULT_SAMPLER, choices=SAMPLERS)
     shard_size = sweep.take_int("shard_size", default=DEFAULT_SHARD_SIZE, minimum=1)
     sweep.done()
+    plugins = _load_plugins(top.take_table("plugins"), path)
 
     specs = adapter.parameter_specs()
     parameters = _parse_parameters(top.take_table("parameters"), specs)
@@ -102,9 +107,24 @@ def parse_definition(data: dict, path: Path, sha256: str, adapter: Adapter | Non
     return Definition(
         path=str(path), sha256=sha256, name=name, description=description, model=model,
         n_samples=n_samples, seed=seed, sampler=sampler, shard_size=shard_size,
-        parameters=parameters, correlations=correlations, effects=effects,
+        parameters=parameters, correlations=correlations, effects=effects, plugins=plugins,
         base=base, task=task, outputs=outputs,
     )
+
+
+def _load_plugins(table: Table, path: Path) -> tuple[str, ...]:
+    from trunklab.datagen.effects.plugins import is_file_spec, load_plugins, loaded_plugins
+
+    modules = table.take_strs("modules", default=[])
+    table.done()
+    # A file is named relative to the definition, so the definition can travel with it.
+    specs = [str((path.parent / m).resolve()) if is_file_spec(m) else m for m in modules]
+    try:
+        load_plugins(specs)
+    except InputError as exc:
+        raise table.error("modules", str(exc)) from None
+    # Every plug-in this process has loaded (those given with --effects too) goes to workers.
+    return tuple(dict.fromkeys(specs + loaded_plugins()))
 
 
 def _parse_parameters(table: Table, specs: dict) -> tuple:
@@ -160,7 +180,7 @@ def _parse_correlations(top: Table, parameters: tuple) -> tuple:
 
 
 def _parse_effects(table: Table, model: str, parameters: tuple) -> tuple:
-    from datagen.effects import make_effect
+    from trunklab.datagen.effects import make_effect
 
     swept_names = {n for n, _ in parameters}
     effects = []

@@ -2,7 +2,7 @@
 
 Every distribution maps a uniform coordinate ``u`` in (0, 1) to a value with ``ppf(u)``, so
 any sampler (Sobol, Latin hypercube, random, Saltelli) and the Gaussian copula of
-:mod:`sweeps.correlation` compose with any marginal. ``support()`` is the closed interval the
+:mod:`trunklab.sweeps.correlation` compose with any marginal. ``support()`` is the closed interval the
 draws can reach: normal and lognormal draws are limited to ±6 standard deviations of the
 underlying normal (a probability of 2e-9 outside), which makes the physical-range check of a
 definition exact: the support must lie inside the parameter's physical range.
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from sweeps.keys import Table
+from trunklab.sweeps.keys import Table
 
 TAIL_SIGMAS = 6.0
 _U_LO, _U_HI = float(ndtr(-TAIL_SIGMAS)), float(ndtr(TAIL_SIGMAS))

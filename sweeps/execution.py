@@ -18,10 +18,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import numpy as np
 import pyarrow as pa
 
-from datagen.errors import InputError
-from datagen.io.schema import rows_to_table
-from sweeps.heap import heap_reuse
-from sweeps.plan import ShardTask
+from trunklab.datagen.effects.plugins import load_plugins
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io.schema import rows_to_table
+from trunklab.sweeps.heap import heap_reuse
+from trunklab.sweeps.plan import ShardTask
 
 
 def single_threaded_blas():
@@ -36,6 +37,9 @@ def single_threaded_blas():
 
 
 def compute_shard(task: ShardTask) -> tuple[int, pa.Table]:
+    # A pool or Dask worker imports the user's effect modules before its first shard (a
+    # no-op where they are already loaded, as in a forked pool worker).
+    load_plugins(task.definition.plugins)
     # A blowing-up sample floods stderr with floating-point warnings; it is recorded as an
     # `unstable` row with its reason instead, so the warnings carry nothing the data lacks.
     with heap_reuse(), single_threaded_blas(), warnings.catch_warnings(), np.errstate(all="ignore"):

@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 _MISSING = object()
 

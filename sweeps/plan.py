@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sweeps.adapters import Adapter
-from sweeps.correlation import correlation_matrix, couple
-from sweeps.definition import Definition
-from sweeps.distributions import Fixed
-from sweeps.samplers import unit_samples
+from trunklab.sweeps.adapters import Adapter
+from trunklab.sweeps.correlation import correlation_matrix, couple
+from trunklab.sweeps.definition import Definition
+from trunklab.sweeps.distributions import Fixed
+from trunklab.sweeps.samplers import unit_samples
 
 _U_EPS = 1e-12  # keep inverse CDFs finite at a point that lands exactly on 0 or 1
 

@@ -12,11 +12,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from datagen.errors import InputError
-from datagen.io.card import write_card
-from datagen.io.provenance import git_commit, package_version
-from datagen.io.schema import SCHEMA_VERSION
-from datagen.io.shards import (
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io.card import write_card
+from trunklab.datagen.io.provenance import git_commit, package_version
+from trunklab.datagen.io.schema import SCHEMA_VERSION
+from trunklab.datagen.io.shards import (
     complete_shards,
     read_manifest,
     remove_temporaries,
@@ -25,11 +25,11 @@ from datagen.io.shards import (
     write_manifest,
     write_shard,
 )
-from sweeps.adapters import Adapter, get_adapter
-from sweeps.definition import Definition, load_definition
-from sweeps.distributions import describe
-from sweeps.execution import connect, iter_dask, iter_pool, iter_serial
-from sweeps.plan import rows_per_shard, shard_tasks
+from trunklab.sweeps.adapters import Adapter, get_adapter
+from trunklab.sweeps.definition import Definition, load_definition
+from trunklab.sweeps.distributions import describe
+from trunklab.sweeps.execution import connect, iter_dask, iter_pool, iter_serial
+from trunklab.sweeps.plan import rows_per_shard, shard_tasks
 
 
 def provenance(definition: Definition, adapter: Adapter) -> dict:
@@ -43,6 +43,7 @@ def provenance(definition: Definition, adapter: Adapter) -> dict:
         "parameters": {n: describe(d) for n, d in definition.parameters},
         "correlations": [list(c) for c in definition.correlations],
         "effects": dict(definition.effects),
+        **({"plugins": list(definition.plugins)} if definition.plugins else {}),
         "package_version": package_version(),
         "git_commit": git_commit(),
         "model_configuration": adapter.configuration(definition),
@@ -119,11 +120,11 @@ def run_sweep(
     else:
         results = iter_serial(todo)
 
-    from tqdm import tqdm
+    from trunklab.datagen.progress import progress_bar
 
     n_todo = sum(len(t.samples) for t in todo)
     sizes = {t.index: len(t.samples) for t in todo}
-    with tqdm(total=n_todo, unit="sample", desc=definition.name, disable=not progress) as bar:
+    with progress_bar(total=n_todo, unit="sample", desc=definition.name, enabled=progress) as bar:
         for index, table in results:
             write_shard(table.replace_schema_metadata(schema.metadata), shard_path(out, index))
             bar.update(sizes[index])

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import InputError
-from datagen.io.dataset import open_dataset, read_table
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io.dataset import open_dataset, read_table
 
 
 def _codes(values: np.ndarray) -> np.ndarray:

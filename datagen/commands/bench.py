@@ -1,13 +1,15 @@
 """``trunklab bench [--quick] --json OUT``: the headline speed-ups, measured side by side.
 
-Each package has a ``bench.py`` with ``run(quick: bool) -> dict`` that times a fast path
+Each module of :mod:`trunklab.bench` has ``run(quick: bool) -> dict`` that times a fast path
 against its reference in the same process (medians over repeats) and checks that both give
 the same answer. This command runs them one after the other, picks out the four headline
 ratios (``modal_vs_full_newmark``, ``batched_rod_vs_solve_ivp``, ``dpp_vs_rebuilt_cvxpy``,
 ``surrogate_vs_physics``; speed-up factors, > 1 means the fast path is faster) and the sweep
 throughput, each with the accuracy check recorded beside it, adds the machine it ran on,
 prints a table and writes OUT. A package whose bench is missing or fails is recorded as
-such, never filled in; the exit code is then 1.
+such, never filled in; the exit code is then 1. So is it when a headline ratio whose bench
+ran (``--only`` chooses which run) has no figure: such ratios are listed in ``unmeasured``,
+and ratios whose bench was not run in ``not_run`` (both keep ``"speedup": null``).
 """
 
 from __future__ import annotations
@@ -19,16 +21,23 @@ import os
 import time
 from pathlib import Path
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 BENCHES = (
-    "datagen.human.bench",
-    "datagen.elephant.bench",
-    "datagen.diagnosis.bench",
-    "sweeps.bench",
-    "surrogates.bench",
+    "trunklab.bench.human",
+    "trunklab.bench.elephant",
+    "trunklab.bench.diagnosis",
+    "trunklab.bench.sweeps",
+    "trunklab.bench.surrogates",
 )
 RATIO_KEYS = ("modal_vs_full_newmark", "batched_rod_vs_solve_ivp", "dpp_vs_rebuilt_cvxpy", "surrogate_vs_physics")
+# The bench module that measures each headline ratio.
+RATIO_SOURCES = {
+    "modal_vs_full_newmark": "trunklab.bench.human",
+    "batched_rod_vs_solve_ivp": "trunklab.bench.elephant",
+    "dpp_vs_rebuilt_cvxpy": "trunklab.bench.elephant",
+    "surrogate_vs_physics": "trunklab.bench.surrogates",
+}
 THROUGHPUT_KEYS = ("sweep_throughput", "throughput")
 SPEEDUP_FIELDS = ("speedup", "ratio", "value", "factor")
 
@@ -36,16 +45,16 @@ SPEEDUP_FIELDS = ("speedup", "ratio", "value", "factor")
 # ratio key -> (module, section of its result or None for the top level, speed-up field,
 # accuracy fields, detail fields).
 ALIASES = {
-    "modal_vs_full_newmark": ("datagen.human.bench", None, "speedup_modal_vs_full",
+    "modal_vs_full_newmark": ("trunklab.bench.human", None, "speedup_modal_vs_full",
                               ("modal_vs_full_rel_rms_error", "modal_vs_full_rel_max_error"),
                               ("speedup_modal_cold_vs_full", "modal_response_2s_ms", "modal_response_2s_cold_ms",
                                "full_space_2s_ms", "n_dof", "repeats")),
-    "batched_rod_vs_solve_ivp": ("datagen.elephant.bench", "forward", "speedup_batch_large_vs_solve_ivp",
+    "batched_rod_vs_solve_ivp": ("trunklab.bench.elephant", "forward", "speedup_batch_large_vs_solve_ivp",
                                  ("tip_max_gap_vs_solve_ivp_m",),
                                  ("speedup_batch1_vs_solve_ivp", "batch_size_large", "duration_s", "dt_s",
                                   "seconds_per_trajectory_batch1", "seconds_per_trajectory_batch_large",
                                   "seconds_per_trajectory_solve_ivp")),
-    "dpp_vs_rebuilt_cvxpy": ("datagen.elephant.bench", "force_estimation_step", "speedup_dpp_vs_rebuilt",
+    "dpp_vs_rebuilt_cvxpy": ("trunklab.bench.elephant", "force_estimation_step", "speedup_dpp_vs_rebuilt",
                              ("dpp_vs_rebuilt_rel_gap", "least_squares_rel_gap_to_dpp"),
                              ("ms_per_step_dpp_warm", "ms_per_step_rebuilt", "ms_per_step_scipy_least_squares",
                               "solver", "n_steps")),
@@ -133,7 +142,7 @@ def run_benches(quick: bool, modules=BENCHES) -> dict:
         packages[module_name] = {"status": "ok", "seconds": time.perf_counter() - start, "result": result}
 
     ratios = {key: _ratio(key, packages) for key in RATIO_KEYS}
-    sweep = packages.get("sweeps.bench", {})
+    sweep = packages.get("trunklab.bench.sweeps", {})
     throughput = None
     if sweep.get("status") == "ok":
         throughput = next((v for k in THROUGHPUT_KEYS if (v := _find(sweep["result"], k)) is not None),
@@ -142,9 +151,14 @@ def run_benches(quick: bool, modules=BENCHES) -> dict:
     # Other work on a shared machine slows every figure: say how busy it was.
     machine["load_average_1min"] = {"before": load_before,
                                     "after": os.getloadavg()[0] if hasattr(os, "getloadavg") else None}
+    # A ratio whose own bench ran must have a figure; one whose bench was not run is not
+    # asked for (``--only``). Both stay null in ``ratios``.
+    ran = set(modules)
+    unmeasured = [k for k, v in ratios.items() if v.get("speedup") is None and RATIO_SOURCES.get(k) in ran]
+    not_run = [k for k, v in ratios.items() if v.get("speedup") is None and RATIO_SOURCES.get(k) not in ran]
     return {"quick": quick, "machine": machine, "ratios": ratios,
             "sweep_throughput": throughput if throughput is not None else {"status": "missing"},
-            "packages": packages}
+            "packages": packages, "unmeasured": unmeasured, "not_run": not_run}
 
 
 def _ratio(key: str, packages: dict) -> dict:
@@ -174,7 +188,9 @@ def _cell(value, spec=".3g") -> str:
 
 
 def print_table(document: dict) -> None:
-    rows = [(key, _cell(entry.get("speedup")), _cell(entry.get("accuracy")), entry.get("source", "missing"))
+    not_run = set(document.get("not_run", ()))
+    rows = [(key, _cell(entry.get("speedup")), _cell(entry.get("accuracy")),
+             entry.get("source", "not run" if key in not_run else "missing"))
             for key, entry in document["ratios"].items()]
     widths = [max(len(r[i]) for r in rows + [("ratio", "speed-up", "accuracy", "source")]) for i in range(4)]
     header = ("ratio", "speed-up", "accuracy", "source")
@@ -188,6 +204,10 @@ def print_table(document: dict) -> None:
     for name, package in document["packages"].items():
         if package["status"] != "ok":
             print(f"{name}: {package['status']} ({package.get('reason') or package.get('error')})")
+    if document.get("unmeasured"):
+        print(f"unmeasured (their bench ran but gave no figure): {', '.join(document['unmeasured'])}")
+    if document.get("not_run"):
+        print(f"not run (bench not selected): {', '.join(document['not_run'])}")
 
 
 def _json_safe(value):
@@ -224,4 +244,5 @@ def _bench(args) -> int:
     if args.json is not None:
         args.json.write_text(json.dumps(_json_safe(document), indent=2))
         print(f"wrote {args.json}")
-    return 0 if all(p["status"] == "ok" for p in document["packages"].values()) else 1
+    complete = all(p["status"] == "ok" for p in document["packages"].values()) and not document["unmeasured"]
+    return 0 if complete else 1

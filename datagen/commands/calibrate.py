@@ -19,9 +19,9 @@ def register(subparsers) -> None:
 def _human(args) -> int:
     from pathlib import Path
 
-    from datagen.errors import InputError
-    from datagen.human.calibration import calibrate_table
-    from datagen.human.excitation import DEFAULT_RISE_TIME_S
+    from trunklab.datagen.errors import InputError
+    from trunklab.datagen.human.calibration import calibrate_table
+    from trunklab.datagen.human.excitation import DEFAULT_RISE_TIME_S
 
     rise = DEFAULT_RISE_TIME_S if args.rise_time_s is None else args.rise_time_s
     if not 0.0 <= rise < 1.0:

@@ -2,7 +2,7 @@
 
 Runs the quickstart sweeps, trains small surrogates, validates both models against the
 papers' data, runs a hidden-effect diagnosis, and writes DIR/report.md (with plots) and
-DIR/demo.rrd. Exit 0 only when every step ran; see :mod:`datagen.demo.pipeline`.
+DIR/demo.rrd. Exit 0 only when every step ran; see :mod:`trunklab.datagen.demo.pipeline`.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ def register(subparsers) -> None:
 
 
 def _demo(args) -> int:
-    from datagen.demo import run_demo
-    from datagen.errors import InputError
+    from trunklab.datagen.demo import run_demo
+    from trunklab.datagen.errors import InputError
 
     if args.seed < 0:
         raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")

@@ -1,4 +1,4 @@
-"""``trunklab diagnose human|elephant --measurements FILE --out DIR [--add EFFECT]``.
+"""``trunklab diagnose human|elephant --measurements FILE --out DIR [--add EFFECT] [--effects MODULE_OR_FILE]``.
 
 Calibrates the baseline, localises the misfit, ranks every candidate effect, decides on
 held-out data and writes DIR/report.json, DIR/report.md, PNG plots and DIR/diagnosis.rrd.
@@ -7,21 +7,26 @@ held-out data and writes DIR/report.json, DIR/report.md, PNG plots and DIR/diagn
 
 from __future__ import annotations
 
+from trunklab.datagen.commands import add_effects_option, load_effects_option
+from trunklab.datagen.families import family_names
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("diagnose", help="find the effect a model is missing")
-    parser.add_argument("model", choices=("human", "elephant"))
+    parser.add_argument("model", choices=family_names())
     parser.add_argument("--measurements", required=True, help="CSV or Parquet file")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--add", default=None, help="refit with this effect regardless")
     parser.add_argument("--no-progress", action="store_true")
+    add_effects_option(parser)
     parser.set_defaults(func=_run)
 
 
 def _run(args) -> int:
+    load_effects_option(args)
     import sys
 
-    from datagen.diagnosis.run import diagnose
+    from trunklab.datagen.diagnosis.run import diagnose
 
     report = diagnose(args.model, args.measurements, args.out, add=args.add,
                       progress=not args.no_progress)

@@ -2,7 +2,7 @@
 
 Runs the seed-001 pipeline on synthetic reaching trials (trials -> force estimation ->
 stereotypical laws -> forward reproduction) and writes the result as JSON; see
-:mod:`datagen.elephant.reproduce` for the keys. ``trunklab elephant figure OUT.png``
+:mod:`trunklab.datagen.elephant.reproduce` for the keys. ``trunklab elephant figure OUT.png``
 draws the rod topology.
 """
 
@@ -12,7 +12,7 @@ import json
 import math
 from pathlib import Path
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 
 def register(subparsers) -> None:
@@ -36,13 +36,13 @@ def _reproduce(args) -> int:
         raise InputError(f"--trials must be between 2 and 200, got {args.trials}")
     if not (math.isfinite(args.noise_m) and 0 <= args.noise_m <= 0.05):
         raise InputError(f"--noise-m must be in [0, 0.05] m, got {args.noise_m}")
-    from datagen.effects.base import parse_effect_spec
+    from trunklab.datagen.effects.base import parse_effect_spec
 
     effect = parse_effect_spec(args.hidden, model="elephant")
     out = Path(args.json)
     if out.parent and not out.parent.exists():
         raise InputError(f"--json: folder {out.parent} does not exist")
-    from datagen.elephant.reproduce import reproduce
+    from trunklab.datagen.elephant.reproduce import reproduce
 
     result = reproduce(args.trials, args.seed, noise_m=args.noise_m,
                        effects=() if effect is None else (effect,), progress=not args.quiet)
@@ -54,7 +54,7 @@ def _reproduce(args) -> int:
 
 
 def _figure(args) -> int:
-    from datagen.elephant.figure import draw_topology
+    from trunklab.datagen.elephant.figure import draw_topology
 
     draw_topology(args.out)
     print(args.out)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from trunklab.datagen.families import family_names
+
 import json
 
 
@@ -9,7 +11,7 @@ def register(subparsers) -> None:
     model = subparsers.add_parser("model", help="inspect a model")
     actions = model.add_subparsers(dest="action", metavar="ACTION", required=True)
     info = actions.add_parser("info", help="counts, mass and first modes of a model")
-    info.add_argument("model", choices=("human", "elephant"))
+    info.add_argument("model", choices=family_names())
     info.add_argument("--subject", choices=("P1", "P2"), help="human: a calibrated subject")
     info.add_argument("--age-y", type=float)
     info.add_argument("--mass-kg", type=float)
@@ -20,19 +22,9 @@ def register(subparsers) -> None:
 
 
 def _info(args) -> int:
-    if args.model == "human":
-        from datagen.human.info import model_info
+    from trunklab.datagen.families import family
 
-        payload = model_info(
-            subject=args.subject,
-            age_y=args.age_y,
-            mass_kg=args.mass_kg,
-            height_cm=args.height_cm,
-            sex=args.sex,
-        )
-    else:
-        from datagen.elephant.info import model_info
-
-        payload = model_info()
+    model_family = family(args.model)
+    payload = model_family.resolve("info")(**{k: getattr(args, k) for k in model_family.info_options})
     print(json.dumps(payload, indent=2))
     return 0

@@ -43,7 +43,7 @@ def _write_json(path: str, payload: dict) -> None:
 
 
 def _train(args) -> int:
-    from surrogates import train_surrogate
+    from trunklab.surrogates import train_surrogate
 
     metrics = train_surrogate(
         args.db, args.model, args.out, epochs=args.epochs, seed=args.seed, progress=not args.quiet
@@ -56,7 +56,7 @@ def _train(args) -> int:
 
 
 def _eval(args) -> int:
-    from surrogates import evaluate_surrogate
+    from trunklab.surrogates import evaluate_surrogate
 
     plot = args.plot or str(Path(args.json).with_suffix(".png"))
     result = evaluate_surrogate(args.ckpt, args.db, plot_path=plot)

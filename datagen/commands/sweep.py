@@ -9,6 +9,8 @@ Formats: docs/sweeps.md (definitions) and docs/data_format.md (databases).
 
 from __future__ import annotations
 
+from trunklab.datagen.commands import add_effects_option, load_effects_option
+
 import json
 import math
 
@@ -25,12 +27,14 @@ def register(subparsers) -> None:
     run.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT")
     run.add_argument("--resume", action="store_true", help="complete an interrupted sweep")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_effects_option(run)
     run.set_defaults(func=_run)
 
     show = actions.add_parser("show", help="print the resolved definition; runs nothing")
     show.add_argument("definition")
     show.add_argument("--json", action="store_true", help="print JSON")
     show.add_argument("--first", type=int, default=5, help="how many samples to list")
+    add_effects_option(show)
     show.set_defaults(func=_show)
 
     sens = actions.add_parser("sensitivity", help="Sobol' indices of an output (SALib)")
@@ -43,7 +47,8 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
-    from sweeps.runner import default_workers, run_sweep
+    load_effects_option(args)
+    from trunklab.sweeps.runner import default_workers, run_sweep
 
     workers = default_workers() if args.workers is None else args.workers
     out = run_sweep(args.definition, args.out, workers=workers, scheduler=args.scheduler,
@@ -65,10 +70,10 @@ def _jsonable(value):
 
 
 def describe_definition(path: str, first: int = 5) -> dict:
-    from sweeps.adapters import get_adapter
-    from sweeps.definition import load_definition
-    from sweeps.distributions import describe
-    from sweeps.plan import sample_columns
+    from trunklab.sweeps.adapters import get_adapter
+    from trunklab.sweeps.definition import load_definition
+    from trunklab.sweeps.distributions import describe
+    from trunklab.sweeps.plan import sample_columns
 
     definition = load_definition(path)
     adapter = get_adapter(definition.model)
@@ -114,7 +119,8 @@ def np_to_py(value):
 
 
 def _show(args) -> int:
-    from datagen.errors import InputError
+    load_effects_option(args)
+    from trunklab.datagen.errors import InputError
 
     if args.first < 0:
         raise InputError(f"--first: expected >= 0, got {args.first}")
@@ -153,7 +159,7 @@ def _short(value):
 def _sensitivity(args) -> int:
     from pathlib import Path
 
-    from sweeps.sensitivity import sobol_table, write_outputs
+    from trunklab.sweeps.sensitivity import sobol_table, write_outputs
 
     rows = sobol_table(args.database, args.output)
     out_dir = Path(args.out_dir) if args.out_dir else Path(args.database) / "sensitivity"

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 
 def register(subparsers) -> None:
@@ -38,7 +38,7 @@ def recordings_at(path: Path) -> list[Path]:
 def _view(args) -> int:
     files = recordings_at(args.path)
     if args.summary:
-        from datagen.viz.readback import summarize_rrd
+        from trunklab.datagen.viz.readback import summarize_rrd
 
         try:
             for file in files:
@@ -50,7 +50,7 @@ def _view(args) -> int:
         return 0
     if args.connect:
         return _send_to_viewer(files, args.connect)
-    from datagen.viz.recording import viewer_unavailable_reason
+    from trunklab.datagen.viz.recording import viewer_unavailable_reason
 
     reason = viewer_unavailable_reason()
     if reason is not None:
@@ -71,7 +71,7 @@ def _send_to_viewer(files: list[Path], address: str) -> int:
     import rerun as rr
     from rerun.chunk import RrdReader
 
-    from datagen.viz.recording import normalise_connect_url
+    from trunklab.datagen.viz.recording import normalise_connect_url
 
     url = normalise_connect_url(address)
     for file in files:

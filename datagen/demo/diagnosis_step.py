@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.demo.report import MARKDOWN_KEY
-from datagen.demo.steps import DemoContext
+from trunklab.datagen.demo.report import MARKDOWN_KEY
+from trunklab.datagen.demo.steps import DemoContext
 
 # Strengths well inside each effect's documented range, strong enough to be material.
 HIDDEN = {"human": "stiffness_softening=0.4", "elephant": "stiffness_gradient=0.5"}
@@ -38,12 +38,17 @@ HUMAN_PROTOCOL = {"quick": {"force_levels_N": (60.0, 100.0, 140.0), "sample_rate
 ELEPHANT_TRIALS = {"n_trials": 4, "duration_range_s": (1.0, 1.4)}
 
 
-def _synth_options(model: str, quick: bool) -> dict:
-    if model == "elephant":
-        return dict(ELEPHANT_TRIALS)
-    from datagen.measurements.synth_human import HumanProtocol
+def _human_options(quick: bool) -> dict:
+    from trunklab.datagen.measurements.synth_human import HumanProtocol
 
     return {"protocol": HumanProtocol(**HUMAN_PROTOCOL["quick" if quick else "full"])}
+
+
+SYNTH_OPTIONS = {"human": _human_options, "elephant": lambda quick: dict(ELEPHANT_TRIALS)}
+
+
+def _synth_options(model: str, quick: bool) -> dict:
+    return SYNTH_OPTIONS[model](quick)
 
 
 def _error_png(path: Path, model: str, errors: dict, effect: str | None) -> Path:
@@ -88,8 +93,8 @@ def _merge_recording(ctx: DemoContext, path: Path) -> bool:
 
 def diagnosis_step(model: str):
     def step(ctx: DemoContext) -> dict:
-        from datagen.diagnosis.run import diagnose
-        from datagen.measurements.synthesize import synthesize, truth_path
+        from trunklab.datagen.diagnosis.run import diagnose
+        from trunklab.datagen.measurements.synthesize import synthesize, truth_path
 
         folder = ctx.out_dir / "diagnosis" / model
         measurements = synthesize(model, HIDDEN[model], None, ctx.seed, folder / "measurements.csv",

@@ -18,8 +18,8 @@ import shutil
 import time
 from pathlib import Path
 
-from datagen.demo.steps import DemoContext, run_step
-from datagen.errors import InputError
+from trunklab.datagen.demo.steps import DemoContext, run_step
+from trunklab.datagen.errors import InputError
 
 MARKER = ".trunklab-demo"
 OWN_FOLDERS = ("db", "surrogates", "diagnosis", "definitions", "validation")
@@ -49,11 +49,11 @@ def _prepare(out_dir: Path) -> Path:
 
 def plan(quick: bool):
     """The steps as (name, title, function, needs)."""
-    from datagen.demo.diagnosis_step import diagnosis_step
-    from datagen.demo.surrogate_step import surrogate_step
-    from datagen.demo.sweep_step import sweep_step
-    from datagen.demo.trunk_step import trunk_views_step
-    from datagen.demo.validate_step import validate_elephant_step, validate_human_step
+    from trunklab.datagen.demo.diagnosis_step import diagnosis_step
+    from trunklab.datagen.demo.surrogate_step import surrogate_step
+    from trunklab.datagen.demo.sweep_step import sweep_step
+    from trunklab.datagen.demo.trunk_step import trunk_views_step
+    from trunklab.datagen.demo.validate_step import validate_elephant_step, validate_human_step
 
     steps = [
         # First: it calibrates subject P1, and the sweep (whose forked workers inherit the
@@ -84,9 +84,9 @@ def run_demo(out_dir: Path, quick: bool = False, spawn: bool = False, connect: s
 
         # An unreachable viewer is reported below in one line; the SDK's retry log is noise.
         os.environ.setdefault("RUST_LOG", "off")
-    from datagen.demo.report import write_report
-    from datagen.viz.blueprint import demo_blueprint
-    from datagen.viz.recording import close_recording, open_recording
+    from trunklab.datagen.demo.report import write_report
+    from trunklab.datagen.viz.blueprint import demo_blueprint
+    from trunklab.datagen.viz.recording import close_recording, open_recording
 
     start = time.perf_counter()
     stream, note = open_recording("trunklab_demo", out_dir / "demo.rrd", spawn=spawn, connect=connect,

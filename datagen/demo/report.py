@@ -15,7 +15,7 @@ import os
 import platform
 from pathlib import Path
 
-from datagen.demo.steps import DemoContext
+from trunklab.datagen.demo.steps import DemoContext
 
 # A step's summary may carry ready-made markdown lines (a comparison table) under this key;
 # they go into report.md only, not into demo.json.

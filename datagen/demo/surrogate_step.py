@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.demo.report import MARKDOWN_KEY
-from datagen.demo.steps import DemoContext
+from trunklab.datagen.demo.report import MARKDOWN_KEY
+from trunklab.datagen.demo.steps import DemoContext
 
 EPOCHS = {"quick": 40, "full": 150}
 
@@ -47,10 +47,10 @@ def _scalar_columns(truth: dict, prediction: dict) -> list[str]:
 
 def surrogate_step(name: str, model: str):
     def step(ctx: DemoContext) -> dict:
-        from surrogates.evaluate import evaluate_surrogate
-        from surrogates.train import train_surrogate
+        from trunklab.surrogates.evaluate import evaluate_surrogate
+        from trunklab.surrogates.train import train_surrogate
 
-        from datagen.viz.surrogate import epoch_logger, log_surrogate_vs_physics
+        from trunklab.datagen.viz.surrogate import epoch_logger, log_surrogate_vs_physics
 
         db = ctx.artifacts[f"db_{model}"]
         ckpt = ctx.out_dir / "surrogates" / name

@@ -19,17 +19,17 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.demo.steps import DemoContext
+from trunklab.datagen.demo.steps import DemoContext
 
 DEMO_SAMPLES = {"human": {"quick": 32, "full": 96}, "elephant": {"quick": 24, "full": 48}}
 
 
 def quickstart_definition(model: str) -> Path:
     """The shipped quickstart definition for ``model``."""
-    import sweeps
-    from sweeps.definition import load_definition
+    import trunklab.sweeps
+    from trunklab.sweeps.definition import load_definition
 
-    root = Path(sweeps.__file__).parent
+    root = Path(trunklab.sweeps.__file__).parent
     for path in sorted(root.glob("quickstart*.toml")) + sorted(root.glob("definitions/quickstart*.toml")):
         if load_definition(path).model == model:
             return path
@@ -57,7 +57,7 @@ def per_sample_columns(db: Path) -> tuple[np.ndarray, dict, dict, list[str]]:
     """
     import pyarrow.compute as pc
 
-    from datagen.io.dataset import open_dataset, read_table
+    from trunklab.datagen.io.dataset import open_dataset, read_table
 
     info = open_dataset(db)
     swept = list(info.metadata.get("provenance", {}).get("swept", []))
@@ -94,9 +94,9 @@ def _scatter_png(path: Path, model: str, x, y, color, names) -> Path:
 
 def sweep_step(model: str):
     def step(ctx: DemoContext) -> dict:
-        from sweeps.runner import default_workers, run_sweep
+        from trunklab.sweeps.runner import default_workers, run_sweep
 
-        from datagen.viz.sweep import log_parameter_scatter, log_sample_properties
+        from trunklab.datagen.viz.sweep import log_parameter_scatter, log_sample_properties
 
         n_samples = DEMO_SAMPLES[model]["quick" if ctx.quick else "full"]
         definition = demo_copy(quickstart_definition(model), n_samples, ctx.out_dir)

@@ -7,7 +7,7 @@ Contract: ``trunk_views_step(ctx)`` logs
   elements coloured by group, with the calibrated parameters when the human validation step
   has run; the T8 displacement and the force go beside it as signals;
 - the elephant trunk (the default 50-node rod model) in a synthetic bend-and-extend reach of
-  the seed-001 kind (``datagen.elephant.synthetic``: a smooth muscle programme integrated by
+  the seed-001 kind (``trunklab.datagen.elephant.synthetic``: a smooth muscle programme integrated by
   the batched rod dynamics), rods coloured by active tension; the tip position beside it.
 
 The human motion is recorded at ``RECORD_HZ`` so the recording stays small. The human motion is
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.demo.steps import DemoContext
+from trunklab.datagen.demo.steps import DemoContext
 
 RECORD_HZ = 100.0
 HUMAN_SUBJECT = "P1"
@@ -32,8 +32,8 @@ ELEPHANT_DURATION_S = 2.0
 def human_step_response(parameters=None, force_max_N: float = HUMAN_FORCE_N, duration_s: float = 2.0,
                         rise_time_s: float | None = None, fs_hz: float | None = None):
     """The FE trunk of ``HUMAN_SUBJECT`` answering a step at T8, with every node's motion."""
-    from datagen.human import HumanTrunk, TrunkParameters, step_force
-    from datagen.human.anthropometry import subject_anthropometry
+    from trunklab.datagen.human import HumanTrunk, TrunkParameters, step_force
+    from trunklab.datagen.human.anthropometry import subject_anthropometry
 
     options = {k: v for k, v in (("rise_time_s", rise_time_s), ("fs_hz", fs_hz)) if v is not None}
     t_s, force_N = step_force(force_max_N, duration_s=duration_s, **options)
@@ -43,13 +43,13 @@ def human_step_response(parameters=None, force_max_N: float = HUMAN_FORCE_N, dur
 
 
 def _log_human(ctx: DemoContext) -> dict:
-    from datagen.viz.human import log_human_trunk, log_t8_signals
+    from trunklab.datagen.viz.human import log_human_trunk, log_t8_signals
 
     # Calibrated parameters when the validation step has calibrated the subject (cached in
     # this process); otherwise the nominal model, said so in the summary.
     parameters, source = None, "nominal"
     if ctx.artifacts.get("calibration") is not None:
-        from datagen.human import calibrated_parameters
+        from trunklab.datagen.human import calibrated_parameters
 
         parameters, source = calibrated_parameters(HUMAN_SUBJECT), "calibrated to Table 2"
     trunk, response = human_step_response(parameters)
@@ -68,9 +68,9 @@ def _log_human(ctx: DemoContext) -> dict:
 
 
 def _log_elephant(ctx: DemoContext) -> dict:
-    from datagen.elephant.synthetic import generate_reaching_trials
-    from datagen.elephant.trunk import ElephantTrunk
-    from datagen.viz.elephant import log_elephant_trunk, log_tip_signals
+    from trunklab.datagen.elephant.synthetic import generate_reaching_trials
+    from trunklab.datagen.elephant.trunk import ElephantTrunk
+    from trunklab.datagen.viz.elephant import log_elephant_trunk, log_tip_signals
 
     trunk = ElephantTrunk()
     # Two synthetic reaches of seed 001's kind (the generator alternates bend "B" and

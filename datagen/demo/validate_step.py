@@ -8,7 +8,7 @@ Contract:
   ``--quick``; the cached calibration that the sweep, the synthetic measurements and the 3D
   view reuse), simulates every load case, identifies the responses as the experiment does,
   and reports the relative error of d0, ω_n and ε against each row. Rows the table itself
-  contradicts (its relations fail, see ``datagen.human.table.check_row``) are reported, not
+  contradicts (its relations fail, see ``trunklab.datagen.human.table.check_row``) are reported, not
   scored. ``trunklab calibrate human --table FILE`` adds per-load-case fits; the demo leaves
   them out for time (six more calibrations).
 - ``validate_elephant_step`` runs ``trunklab elephant reproduce --trials N --seed S --json
@@ -24,24 +24,22 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from datagen.demo.report import MARKDOWN_KEY
-from datagen.demo.steps import DemoContext
+from trunklab.datagen.demo.report import MARKDOWN_KEY
+from trunklab.datagen.demo.steps import DemoContext
 
 ELEPHANT_TRIALS = {"quick": 4, "full": 12}
 
 
 def _repo_table() -> Path:
-    import datagen
+    from trunklab.datagen.human.table import SHIPPED_TABLE2 as table
 
-    root = Path(datagen.__file__).resolve().parents[1]
-    table = root / "datasets" / "experimental" / "human_trunk_table2.csv"
     if not table.is_file():
         raise FileNotFoundError(f"the experimental table is missing: {table}")
     return table
 
 
 def _run_command(argv: list[str], out: Path) -> dict:
-    from datagen.cli import main
+    from trunklab.datagen.cli import main
 
     out.parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -73,17 +71,17 @@ _FEATURES = (("d0_mm", "overshoot_d0_mm", "d0_m", 1e3), ("wn_Hz", "wn_Hz", "wn_H
 
 
 def _calibrated_rows(subjects: tuple[str, ...], out: Path, progress: bool = True) -> dict:
-    from tqdm import tqdm
+    from trunklab.datagen.progress import progress_bar
 
-    from datagen.human import calibrated_parameters
-    from datagen.human.anthropometry import subject_anthropometry
-    from datagen.human.calibration import simulated_features
-    from datagen.human.table import check_row, load_table
+    from trunklab.datagen.human import calibrated_parameters
+    from trunklab.datagen.human.anthropometry import subject_anthropometry
+    from trunklab.datagen.human.calibration import simulated_features
+    from trunklab.datagen.human.table import check_row, load_table
 
     rows, parameters = [], {}
     table = load_table(_repo_table()).to_dict("records")
-    bar = tqdm(total=len(subjects) + sum(r["subject"] in subjects for r in table), desc="calibrate and check",
-               disable=not progress)
+    bar = progress_bar(total=len(subjects) + sum(r["subject"] in subjects for r in table), desc="calibrate and check",
+                       enabled=progress)
     for subject in subjects:
         bar.set_postfix(subject=subject)
         params = calibrated_parameters(subject)  # the slow part: a least-squares calibration

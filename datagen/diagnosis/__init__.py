@@ -1,5 +1,5 @@
 """Diagnosis: compare a model with measurements, localise the misfit, find the missing effect."""
 
-from datagen.diagnosis.run import diagnose
+from trunklab.datagen.diagnosis.run import diagnose
 
 __all__ = ["diagnose"]

@@ -1,10 +1,17 @@
-"""What the diagnosis loop needs from a model: the interface both model adapters implement.
+"""What the human diagnosis loop needs from a model fitted by least squares.
 
-An adapter holds validated measurements and answers, for any subset of its measurement
-units (whole trials / force levels), the measured signal vector and the model's batched
-prediction of it for baseline parameters ``X (B, p)`` and one candidate effect at
-strengths ``theta (B,)``. Everything the loop decides is built from these two calls, so
-the same compare -> screen -> refit -> held-out code serves the human and elephant models.
+Contract: an adapter holds validated measurements and answers, for any subset of its
+measurement units (whole trials / force levels), the measured signal vector and the model's
+batched prediction of it for baseline parameters ``X (B, p)`` and one candidate effect at
+strengths ``theta (B,)``. :mod:`trunklab.datagen.diagnosis.loop` fits, screens, refits and
+predicts the held-out units from these two calls only; the human model
+(:class:`~trunklab.datagen.diagnosis.human_model.HumanDiagnosisModel`) implements it.
+
+The elephant diagnosis does not: its nuisances are a force programme per reach, refitted on
+every held-out reach and fitted by forward simulation, which no fixed parameter vector ``X``
+describes (:mod:`trunklab.datagen.diagnosis.elephant_loop`). What the two diagnoses share,
+the decision, the ranking, the choice of the missing effect and the report, is
+:mod:`trunklab.datagen.diagnosis.core`.
 """
 
 from __future__ import annotations
@@ -15,13 +22,13 @@ import numpy as np
 
 
 class DiagnosisModel(Protocol):
-    model: str  # "human" | "elephant"
+    model: str  # "human"
     base_names: tuple[str, ...]
     base_x0: np.ndarray
     base_lower: np.ndarray
     base_upper: np.ndarray
     base_step: np.ndarray
-    candidates: tuple[str, ...]
+    candidates: tuple[str, ...]  # effects.base.diagnosis_candidates(model) unless narrowed
     sigma: float  # measurement noise of one sample of the signal, SI
     unit_labels: tuple[str, ...]
 

@@ -30,6 +30,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+# The two-sided 95 % point of the standard normal: every Wald interval of the diagnosis
+# (the baseline's parameters, every candidate's strength, human and elephant) uses it.
+Z95 = 1.959964
 EXCESS_FRACTION = 0.5
 MIN_HELDOUT_CHI2_DROP = 25.0
 NOISE_SD_MULTIPLE = 2.0
@@ -42,6 +45,11 @@ RULE = {
                  "held-out chi^2 drop >= min_heldout_chi2_drop",
                  "strength inside the allowed range", "95% interval excludes 0"],
 }
+
+
+def interval95(value: float, sd: float) -> tuple[float, float]:
+    """The Wald 95 % interval value +- Z95 sd."""
+    return float(value - Z95 * sd), float(value + Z95 * sd)
 
 
 @dataclass(frozen=True)

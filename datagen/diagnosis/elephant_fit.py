@@ -2,7 +2,7 @@
 
 Contract:
 
-* :func:`fit_programmes` fits the nine synergy numbers (:mod:`datagen.elephant.synergy`)
+* :func:`fit_programmes` fits the nine synergy numbers (:mod:`trunklab.datagen.elephant.synergy`)
   of each trial under a given trunk per trial (Levenberg-Marquardt, bounded), and returns a
   :class:`ProgrammeFit` with residuals and Jacobians *at the returned numbers*.
 * :func:`fit_strengths` fits, for each candidate effect, one strength shared by all trials
@@ -29,9 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres, time_step
-from datagen.elephant.dynamics import CONTROL_HZ
-from datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER, Synergy, synergy_programme
+from trunklab.datagen.diagnosis.decide import interval95
+from trunklab.datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres, time_step
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ
+from trunklab.datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER, Synergy, synergy_programme
 
 # Finite-difference step of each number, in its own units (kPa or arc fraction).
 FD_STEP = np.array([1.0, 0.5, 1.0, 0.004, 0.004, 1.0, 0.5, 1.0, 0.004])
@@ -64,7 +65,7 @@ class StrengthFit:
     @property
     def ci95(self) -> tuple[float, float]:
         """The Wald 95 % interval of the strength (programmes profiled out)."""
-        return (self.strength - 1.96 * self.strength_sd, self.strength + 1.96 * self.strength_sd)
+        return interval95(self.strength, self.strength_sd)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ folds, all eight reaches are judged, and it fell by 107.5 (the scorecard's case,
 while a plant too weak to show (0.004 s at 6 mm, another seed) changed it by -1.2 over all
 four folds. The loop runs the
 folds only for a leading candidate that the primary split rejects
-(:mod:`datagen.diagnosis.elephant_loop` says why).
+(:mod:`trunklab.datagen.diagnosis.elephant_loop` says why).
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.diagnosis.elephant_fit import EffectProblem, ProgrammeFit, fit_programmes, fit_strengths
-from datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres
-from datagen.elephant.synergy import Synergy
+from trunklab.datagen.diagnosis.elephant_fit import EffectProblem, ProgrammeFit, fit_programmes, fit_strengths
+from trunklab.datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_centres
+from trunklab.datagen.elephant.synergy import Synergy
 
 HELDOUT_EVERY = 4  # trials 4, 8, ... are held out on the primary split
 # Start values of the nine numbers, by the measured movement class (mid-range reaches).

@@ -1,4 +1,4 @@
-"""Score the elephant diagnosis on planted effects: ``python -m datagen.diagnosis.elephant_scorecard``.
+"""Score the elephant diagnosis on planted effects: ``python -m trunklab.datagen.diagnosis.elephant_scorecard``.
 
 Plants each elephant effect at two strengths and two marker-noise levels, plus null data,
 with a fresh seed per case, runs the whole diagnosis on each file (blind: the truth stays
@@ -34,9 +34,9 @@ N_NULL_PER_NOISE = 1
 
 def run(n_trials: int = 8, short: bool = False, only: str | None = None,
         strengths: tuple[float, ...] | None = None) -> dict:
-    from datagen.diagnosis.elephant_loop import run_elephant_loop
-    from datagen.measurements.elephant_backbone import load_elephant_backbone
-    from datagen.measurements.synthesize import synthesize
+    from trunklab.datagen.diagnosis.elephant_loop import run_elephant_loop
+    from trunklab.datagen.measurements.elephant_backbone import load_elephant_backbone
+    from trunklab.datagen.measurements.synthesize import synthesize
 
     options = {"n_trials": 4, "duration_range_s": (1.0, 1.4)} if short else {"n_trials": n_trials}
     planted = {only: strengths} if strengths else STRENGTHS

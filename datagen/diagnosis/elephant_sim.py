@@ -17,9 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.diagnosis.threads import single_thread_blas
-from datagen.elephant.dynamics import CONTROL_HZ, capped_time_step, simulate_batch
-from datagen.elephant.synergy import Synergy, synergy_programme
+from trunklab.datagen.diagnosis.threads import single_thread_blas
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ, capped_time_step, simulate_batch
+from trunklab.datagen.elephant.statics import EquilibriumNotReached
+from trunklab.datagen.elephant.synergy import Synergy, synergy_programme
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,7 @@ class MeasuredTrial:
 
 
 # A group is split over the workers only when each part gets this many rows: narrower
-# batches run the kernel's scalar loops or are padded (datagen.elephant.kernel.padded_batch),
+# batches run the kernel's scalar loops or are padded (trunklab.datagen.elephant.kernel.padded_batch),
 # so halves cost more CPU than the whole. The 8-reach diagnosis loop (2 workers, without the
 # report) took 54 s with a floor of 4 rows, 41 s with 12 and 39 s with 24.
 MIN_ROWS_PER_PART = 24
@@ -59,9 +60,19 @@ def parallel_reaches(workers: int):
 
 
 def _run_group(trunks, programmes, duration_s, dt_s):
+    """Centres of one group of reaches; a reach whose start posture has no static equilibrium
+    (a fit's trial strength or numbers can ask for a trunk too soft for its tone) comes back
+    as NaN, which every fit reads as an infinite misfit, instead of failing the group."""
     trunk = trunks if len(set(map(id, trunks))) > 1 else trunks[0]
     with single_thread_blas():
-        return simulate_batch(trunk, programmes, duration_s, dt_s=dt_s, record_velocities=False).centres_m
+        try:
+            return simulate_batch(trunk, programmes, duration_s, dt_s=dt_s, record_velocities=False).centres_m
+        except EquilibriumNotReached:
+            if len(programmes) == 1:
+                n_t = int(round(duration_s * CONTROL_HZ)) + 1
+                return np.full((1, n_t, 10, 3), np.nan)
+    return np.concatenate([_run_group([trunks[i]], programmes[i:i + 1],
+                                      duration_s, dt_s) for i in range(len(programmes))])
 
 
 def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarray,
@@ -106,7 +117,7 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
 
 def time_step(trunk) -> float:
     """The trunk's stable explicit step, capped at the uniform trunk's
-    (:func:`datagen.elephant.dynamics.capped_time_step`), cached per trunk object."""
+    (:func:`trunklab.datagen.elephant.dynamics.capped_time_step`), cached per trunk object."""
     if trunk not in _STEPS:
         _STEPS[trunk] = capped_time_step(trunk)
     return _STEPS[trunk]

@@ -19,6 +19,8 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import least_squares
 
+from trunklab.datagen.diagnosis.decide import interval95
+
 
 @dataclass(frozen=True, eq=False)
 class FitProblem:
@@ -61,8 +63,7 @@ class FitResult:
 
     def ci95(self, name: str) -> tuple[float, float]:
         i = self.names.index(name)
-        half = 1.959964 * self.stderr[i]
-        return float(self.x[i] - half), float(self.x[i] + half)
+        return interval95(self.x[i], self.stderr[i])
 
     def value(self, name: str) -> float:
         return float(self.x[self.names.index(name)])

@@ -4,19 +4,19 @@ A diagnosis needs the response of the same trials under many parameter vectors a
 finite-difference Jacobian, several candidate effects refitted in lockstep). The human
 model's own ``HumanTrunk.simulate`` batches over force records for one parameter set; this
 module batches over (parameter set x trial) rows. Each row has its own modes (from the
-model's Ritz family of stiffness scales, ``datagen.human.reduced.ritz_modes``, whose
+model's Ritz family of stiffness scales, ``trunklab.datagen.human.reduced.ritz_modes``, whose
 frequencies and T8 shapes match the exact modes to ~1e-6), Rayleigh damping anchored on its
 dominant mode, and optionally one human effect at its own strength.
 
 The recursion is the model's own: average-acceleration modal Newmark with the effect's T8
 force solved by a safeguarded scalar Newton iteration per step
-(``datagen.human.nonlinear.modal_newmark_t8_nonlinear``, given one set of modes per row).
+(``trunklab.datagen.human.nonlinear.modal_newmark_t8_nonlinear``, given one set of modes per row).
 With no effect it uses the model's exact IIR filter. A test holds both paths to
 ``HumanTrunk.simulate``.
 
 Effects are evaluated once per class per Newton iteration for all its rows, by giving one
 effect instance an array of strengths and its context an array of stiffnesses; an effect
-whose ``t8_force`` does not broadcast falls back to one call per row.
+whose ``force_with_derivatives`` does not broadcast falls back to one call per row.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from datagen.human.newmark import modal_newmark_filter
-from datagen.human.nonlinear import modal_newmark_t8_nonlinear
-from datagen.human.reduced import ritz_modes
-from datagen.human.structure import dominant_mode, modal_damping_ratios, rayleigh_damping
+from trunklab.datagen.human.newmark import modal_newmark_filter
+from trunklab.datagen.human.nonlinear import modal_newmark_t8_nonlinear
+from trunklab.datagen.human.reduced import ritz_modes
+from trunklab.datagen.human.structure import dominant_mode, modal_damping_ratios, rayleigh_damping
 
 N_MODES = 20  # HumanTrunk's default
 
@@ -103,7 +103,7 @@ def _batched_t8_force(classes, strength, stiffness):
     three returned arrays are reused from call to call (the Newmark loop consumes them before
     calling again), which spares three allocations per Newton iteration.
     """
-    from datagen.effects.human import HumanEffectContext
+    from trunklab.datagen.effects.human import HumanEffectContext
 
     groups = []
     for cls in dict.fromkeys(classes):
@@ -111,10 +111,9 @@ def _batched_t8_force(classes, strength, stiffness):
         rows = slice(int(index[0]), int(index[-1]) + 1)
         if rows.stop - rows.start != index.size:
             raise ValueError("rows of one effect class must be contiguous")
-        effect = cls(0.0)
-        # One instance carrying every row's strength: the effects' forces are elementwise.
-        object.__setattr__(effect, "strength", strength[rows])
-        groups.append([rows, effect, HumanEffectContext(stiffness[rows]), True])
+        # One call for all rows of a class, each row's strength passed to the hook: the
+        # effects' forces are elementwise (a hook that is not falls back to one call per row).
+        groups.append([rows, cls(0.0), HumanEffectContext(stiffness[rows]), True])
 
     def per_row(rows, u, v):
         parts = [cls(float(s)).t8_force(u[i:i + 1], v[i:i + 1], HumanEffectContext(float(k)))
@@ -125,7 +124,7 @@ def _batched_t8_force(classes, strength, stiffness):
         rows, effect, context, vectorised = group
         if vectorised:
             try:
-                return effect.t8_force(u, v, context)
+                return effect.force_with_derivatives(strength[rows], u, v, context)
             except (TypeError, ValueError):
                 group[3] = False
         return per_row(rows, u, v)

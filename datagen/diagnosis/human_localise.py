@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.diagnosis.metrics import linear_trend, relative_rms
+from trunklab.datagen.diagnosis.metrics import linear_trend, relative_rms
 
 N_WINDOWS = 8
 

@@ -1,10 +1,12 @@
 """The human adapter of the diagnosis loop: T8 step responses driven by the measured force.
 
 Baseline parameters are those calibration adjusts (``stiffness_scale``, ``mass_scale``,
-``damping_ratio`` of :class:`datagen.human.parameters.TrunkParameters`); candidates are the
-registered human effects. Every trial of the subject, under every parameter set a step of
-the fit needs, is simulated in one batched call (:mod:`datagen.diagnosis.human_batch`) with
-its own measured ``force_N`` as input (trials of unequal length are padded with their last
+``damping_ratio`` of :class:`trunklab.datagen.human.parameters.TrunkParameters`); candidates are the
+registered human effects that do not opt out
+(:func:`trunklab.datagen.effects.base.diagnosis_candidates`, a user's plug-in included).
+Every trial of the subject, under every parameter set a step of the fit needs, is
+simulated in one batched call (:mod:`trunklab.datagen.diagnosis.human_batch`) with its own
+measured ``force_N`` as input (trials of unequal length are padded with their last
 force value: the model is causal, so truncating the padded response is exact). Held-out
 units are whole force levels: with trials sorted by force, every second one from the
 second on (60/100/140 N fit, 80/120 N held out for the default five levels), so the fit
@@ -21,12 +23,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.diagnosis.human_batch import simulate_groups
-from datagen.diagnosis.human_localise import localise_human
-from datagen.diagnosis.metrics import noise_sd_from_differences
-from datagen.effects import effect_names, make_effect
-from datagen.errors import InputError
-from datagen.measurements.human_series import HumanSeries
+from trunklab.datagen.diagnosis.human_batch import simulate_groups
+from trunklab.datagen.diagnosis.human_localise import localise_human
+from trunklab.datagen.diagnosis.metrics import noise_sd_from_differences
+from trunklab.datagen.effects import make_effect
+from trunklab.datagen.effects.base import diagnosis_candidates
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.human_series import HumanSeries
 
 FORCE_LOWPASS_HZ = 40.0
 STIFFNESS_RANGE = (0.05, 20.0)
@@ -44,7 +47,7 @@ class HumanDiagnosisModel:
     base_step = np.array([1e-3, 1e-3, 1e-4])
 
     def __init__(self, series: HumanSeries, candidates: tuple[str, ...] | None = None):
-        from datagen.human import Anthropometry
+        from trunklab.datagen.human import Anthropometry
 
         subjects = series.subjects
         if len(subjects) != 1:
@@ -60,7 +63,7 @@ class HumanDiagnosisModel:
         first = self.trials[0]
         self.anthropometry = Anthropometry(age_y=first.age_y, mass_kg=first.mass_kg,
                                            height_cm=first.height_cm).validate()
-        self.candidates = tuple(candidates or effect_names("human"))
+        self.candidates = tuple(candidates or diagnosis_candidates("human"))
         self.unit_labels = tuple(f"{t.trial} ({t.force_max_N:g} N)" for t in self.trials)
         self.sigma = float(np.median([noise_sd_from_differences(t.displacement_m)
                                       for t in self.trials]))

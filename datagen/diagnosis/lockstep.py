@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from datagen.diagnosis.fitting import FitProblem, FitResult, _result
+from trunklab.datagen.diagnosis.fitting import FitProblem, FitResult, _result
 
 
 def _points(problem: FitProblem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

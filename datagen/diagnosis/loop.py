@@ -1,18 +1,20 @@
-"""The diagnosis loop over any :class:`~datagen.diagnosis.adapter.DiagnosisModel`.
+"""The human diagnosis: a :class:`~trunklab.datagen.diagnosis.adapter.DiagnosisModel` in, the
+report dict of :func:`trunklab.datagen.diagnosis.core.run_diagnosis` out.
+
+Contract: :func:`run_loop(adapter, add=None)` returns report.json's dict plus the arrays the
+writer plots (``"_curves"``). This module is the human family of the core: it says how the
+model is fitted, the core decides, ranks and assembles.
 
 1. Calibrate the baseline on the fitting units; compare on those and on held-out units
    (relative RMS, chi^2/dof with the noise estimated from the data) and localise the misfit.
-2. Screen every candidate effect with the LM score of its orthogonalised sensitivity column.
-3. Refit every candidate jointly with the baseline parameters (warm-started from the
-   screen's one-step estimate); RSS and AICc before and after; Wald 95 % interval.
-4. Decide on held-out units (:mod:`datagen.diagnosis.decide`). The best accepted candidate,
-   or the ``add`` effect when given, is the reported ``with_effect``. Each ranking entry
-   also says what the held-out levels could show of its effect
-   (:func:`datagen.diagnosis.decide.heldout_information`: the expected held-out chi^2 drop
-   and the detectable strength).
-
-Returns a plain dict shaped like DESIGN.md's report.json plus the arrays the report
-writer plots (under the key ``"_curves"``, which the writer strips).
+2. Screen every effect with the LM score of its orthogonalised sensitivity column.
+3. Refit every effect jointly with the baseline parameters, in lockstep, started at the
+   best strength of a coarse scan; Wald 95 % interval from the larger of the white-noise
+   and the block-robust standard errors.
+4. The core decides on the held-out units (:mod:`trunklab.datagen.diagnosis.decide`) and
+   ranks; each entry also says what the held-out levels could show of its effect
+   (:func:`trunklab.datagen.diagnosis.decide.heldout_information`, every value weighing
+   alike).
 """
 
 from __future__ import annotations
@@ -20,50 +22,37 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm import tqdm
 
-from datagen.diagnosis.adapter import DiagnosisModel
-from datagen.diagnosis.decide import RULE, decide, heldout_information
-from datagen.diagnosis.fitting import FitProblem, block_robust_stderr, evaluate, fit
-from datagen.diagnosis.lockstep import fit_lockstep
-from datagen.diagnosis.metrics import chi2_per_dof, relative_rms
-from datagen.diagnosis.screen import score_test
-from datagen.diagnosis.threads import single_thread_blas
-from datagen.effects import make_effect
+from trunklab.datagen.diagnosis.adapter import DiagnosisModel
+from trunklab.datagen.diagnosis.core import CandidateFit, Screen, run_diagnosis
+from trunklab.datagen.diagnosis.decide import heldout_information
+from trunklab.datagen.diagnosis.fitting import FitProblem, FitResult, block_robust_stderr, evaluate, fit
+from trunklab.datagen.diagnosis.lockstep import fit_lockstep
+from trunklab.datagen.diagnosis.metrics import chi2_per_dof, relative_rms
+from trunklab.datagen.diagnosis.outcome import HeldoutFigures, WithEffect
+from trunklab.datagen.diagnosis.screen import ScreenScore, score_test
+from trunklab.datagen.diagnosis.threads import single_thread_blas
+from trunklab.datagen.effects import make_effect
 
 
 # Strengths tried (in units of the effect's typical strength) to start each refit.
 SCAN_MULTIPLES = np.array([0.25, 0.5, 1.0, 2.0, 4.0, 8.0])
+BLOCKS_PER_UNIT = 8  # each fitted record cut into eighths for the block-robust interval
 
 
-@dataclass(frozen=True)
-class _Held:
-    residual: np.ndarray
+@dataclass(frozen=True, eq=False)
+class HeldoutPrediction:
+    residual: np.ndarray  # held-out data - prediction
     prediction: np.ndarray
 
 
-def _problem(adapter: DiagnosisModel, units, effect: str | None, x0=None) -> FitProblem:
-    p = len(adapter.base_names)
-    if effect is None:
-        predict = lambda X: adapter.predict(units, X, None, np.zeros(len(X)))  # noqa: E731
-        return FitProblem(
-            adapter.base_names, adapter.base_x0 if x0 is None else x0, adapter.base_lower,
-            adapter.base_upper, adapter.base_step, predict, adapter.data(units), adapter.sigma,
-        )
-    cls = type(make_effect(effect, 0.0))
-    lo, hi = cls.allowed
-    predict = lambda X: adapter.predict(units, X[:, :p], effect, X[:, p])  # noqa: E731
-    return FitProblem(
-        adapter.base_names + (effect,),
-        x0,
-        np.append(adapter.base_lower, lo),
-        np.append(adapter.base_upper, min(hi, 1e6)),
-        np.append(adapter.base_step, 0.05 * cls.typical),
-        predict, adapter.data(units), adapter.sigma,
-    )
+@dataclass(frozen=True, eq=False)
+class HumanRefit:
+    """A candidate's own fit objects: the joint fit on the fitting units, and its prediction
+    of the held-out units at the fitted parameters."""
 
-
-BLOCKS_PER_UNIT = 8  # each fitted record cut into eighths for the block-robust interval
+    result: FitResult
+    held: HeldoutPrediction
 
 
 def time_blocks(unit_sizes: list[int], per_unit: int = BLOCKS_PER_UNIT) -> list[slice]:
@@ -78,160 +67,162 @@ def time_blocks(unit_sizes: list[int], per_unit: int = BLOCKS_PER_UNIT) -> list[
 
 def robust_stderr(result, name: str, blocks: list[slice]) -> float:
     """The larger of the white-noise (Wald) and the block-robust standard errors; the
-    strength's 95 % interval is its value +- 1.959964 times this."""
+    strength's 95 % interval is its value +- Z95 times this."""
     i = result.names.index(name)
     return float(max(result.stderr[i], block_robust_stderr(result, blocks)[i]))
 
 
-def _errors(adapter, result, units) -> dict:
-    data = adapter.data(units)
-    return {
-        "error": relative_rms(result.residual, data),
-        "chi2_per_dof": chi2_per_dof(result.residual, adapter.sigma, result.k),
-        "rss_m2": result.rss,
-        "aicc": result.aicc,
-    }
-
-
 def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = True) -> dict:
     with single_thread_blas():
-        return _run_loop(adapter, add, progress)
+        return run_diagnosis(HumanDiagnosis(adapter), add, progress)
 
 
-def _run_loop(adapter: DiagnosisModel, add: str | None, progress: bool) -> dict:
-    fit_units, held_units = adapter.split()
-    steps = tqdm(total=2 + 2 * len(adapter.candidates) + (add is not None), desc=f"diagnose {adapter.model}",
-                 disable=not progress, leave=False)
-    base = fit(_problem(adapter, fit_units, None))
-    base_held = evaluate(_problem(adapter, held_units, None), base.x)
-    steps.update(1)
-    baseline = {
-        **_errors(adapter, base, fit_units),
-        "heldout_error": relative_rms(base_held.residual, adapter.data(held_units)),
-        "heldout_chi2_per_dof": chi2_per_dof(base_held.residual, adapter.sigma, 0),
-        "parameters": dict(zip(adapter.base_names, map(float, base.x))),
-        "ci95": {n: list(base.ci95(n)) for n in adapter.base_names},
-        "noise_sd": adapter.sigma,
-        "input_preprocessing": getattr(adapter, "input_preprocessing", None),
-        "fit_units": [adapter.unit_labels[i] for i in fit_units],
-        "heldout_units": [adapter.unit_labels[i] for i in held_units],
-        "localise": adapter.localise(fit_units, base.residual),
-        "localise_heldout": adapter.localise(held_units, base_held.residual),
-    }
-    steps.update(1)
+class HumanDiagnosis:
+    """The human family of :func:`trunklab.datagen.diagnosis.core.run_diagnosis`: one
+    adapter's fits, held-out predictions and report fields."""
 
-    # Screen: sensitivity columns at strength 0, all candidates in one batched call.
-    classes = {name: type(make_effect(name, 0.0)) for name in adapter.candidates}
-    if add is not None:
-        classes.setdefault(add, type(make_effect(add, 0.0)))
-    fd = {name: 0.05 * cls.typical for name, cls in classes.items()}
-    shifted = adapter.predict_many(fit_units, [(name, base.x[None, :], np.array([fd[name]]))
-                                               for name in adapter.candidates])
-    screens = {}
-    for name, y_h in zip(adapter.candidates, shifted):
-        column = (y_h[0] - base.prediction) / fd[name]
-        screens[name] = score_test(name, base.residual / adapter.sigma, column / adapter.sigma,
-                                   base.jacobian / adapter.sigma, classes[name].allowed)
-    steps.update(len(adapter.candidates))
+    def __init__(self, adapter: DiagnosisModel):
+        self.adapter = adapter
+        self.model = adapter.model
+        self.candidates = tuple(adapter.candidates)
+        self.sigma = adapter.sigma
+        self.fit_units, self.held_units = adapter.split()
+        self.classes: dict[str, type] = {}
+        self.screens: dict[str, ScreenScore] = {}
 
-    # Refit every candidate (and the --add effect) jointly with the baseline, in lockstep,
-    # each started at the best strength of a coarse scan (baseline fixed): the one-step
-    # screen estimate is linear in theta and underestimates saturating effects (friction).
-    names = list(classes)
-    scans = []
-    for name in names:
-        lo, hi = classes[name].allowed
-        typical = classes[name].typical
-        start = screens[name].strength_step if name in screens else typical
-        scans.append(np.unique(np.clip(np.append(typical * SCAN_MULTIPLES, start),
-                                       lo + 1e-3 * typical, min(hi, 1e6))))
-    scanned = adapter.predict_many(
-        fit_units, [(n, np.repeat(base.x[None, :], len(g), 0), g) for n, g in zip(names, scans)])
-    data_fit = adapter.data(fit_units)
-    problems = []
-    for name, grid, y in zip(names, scans, scanned):
-        rss = np.where(np.isfinite(y).all(axis=1), np.sum((y - data_fit) ** 2, axis=1), np.inf)
-        problems.append(_problem(adapter, fit_units, name, np.append(base.x, grid[np.argmin(rss)])))
-    p = len(adapter.base_names)
+    def _problem(self, units, effect: str | None, x0=None) -> FitProblem:
+        a = self.adapter
+        p = len(a.base_names)
+        if effect is None:
+            predict = lambda X: a.predict(units, X, None, np.zeros(len(X)))  # noqa: E731
+            return FitProblem(a.base_names, a.base_x0 if x0 is None else x0, a.base_lower,
+                              a.base_upper, a.base_step, predict, a.data(units), a.sigma)
+        cls = self.classes[effect]
+        lo, hi = cls.allowed
+        predict = lambda X: a.predict(units, X[:, :p], effect, X[:, p])  # noqa: E731
+        return FitProblem(a.base_names + (effect,), x0, np.append(a.base_lower, lo),
+                          np.append(a.base_upper, min(hi, 1e6)), np.append(a.base_step, 0.05 * cls.typical),
+                          predict, a.data(units), a.sigma)
 
-    def predict_all(batches):
-        return adapter.predict_many(fit_units, [(names[k], X[:, :p], X[:, p]) for k, X in batches])
+    def _errors(self, result: FitResult) -> dict:
+        return {"error": relative_rms(result.residual, self.adapter.data(self.fit_units)),
+                "chi2_per_dof": chi2_per_dof(result.residual, self.sigma, result.k),
+                "rss_m2": result.rss, "aicc": result.aicc}
 
-    # A relative RSS gain below 1e-4 per step is immaterial to every decision made here.
-    fitted = fit_lockstep(problems, predict_all, max_iterations=15, rtol=1e-4)
-    held_predictions = adapter.predict_many(
-        held_units, [(name, r.x[None, :p], r.x[p:]) for name, r in zip(names, fitted)])
-    held_data = adapter.data(held_units)
-    blocks = time_blocks([adapter.data([u]).size for u in fit_units])
-    refits = {}
-    for name, result, y_held in zip(names, fitted, held_predictions):
-        held = _Held(held_data - y_held[0], y_held[0])
-        strength, sd = result.value(name), robust_stderr(result, name, blocks)
-        ci = (strength - 1.959964 * sd, strength + 1.959964 * sd)
-        decision = decide(base_held.rss, float(held.residual @ held.residual), held.residual.size,
-                          adapter.sigma, strength, ci, classes[name].allowed)
-        refits[name] = (result, held, decision, sd, ci)
-    steps.update(len(names))
-    steps.close()
-
-    # What the held-out levels can show of each candidate (decide.heldout_information), from
-    # the interval the decision uses.
-    n_fit_values, n_held_values = adapter.data(fit_units).size, held_data.size
-    ranking = []
-    for name in adapter.candidates:
-        result, held, decision, sd, ci = refits[name]
-        s = screens[name]
-        info = heldout_information(result.value(name), sd, n_fit_values, [n_held_values],
-                                   n_fit_values + n_held_values)
-        ranking.append({
-            "effect": name,
-            "score": decision.heldout_reduction,
-            "screen_score_nR2": s.score,
-            "screen_r2": s.r_squared,
-            "screen_strength": s.strength_step,
-            "strength": result.value(name),
-            "ci95": list(ci),
-            "error": relative_rms(result.residual, adapter.data(fit_units)),
-            "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
-            "delta_aicc": result.aicc - base.aicc,
-            "heldout_excess_explained": decision.excess_explained,
-            "heldout_chi2_drop": decision.heldout_chi2_drop,
-            "heldout_chi2_left": decision.heldout_chi2_left,
-            "expected_heldout_chi2_drop": None if info is None else info.expected_chi2_drop,
-            "expected_heldout_chi2_drop_sd": None if info is None else info.expected_chi2_drop_sd,
-            "detectable_strength": None if info is None else info.detectable_strength,
-            "accepted": decision.accepted,
-            "rejected_because": list(decision.reasons),
-        })
-    ranking.sort(key=lambda r: (r["accepted"], r["score"]), reverse=True)
-    accepted = [r["effect"] for r in ranking if r["accepted"]]
-    missing = accepted[0] if accepted else None
-    chosen = add or missing
-    with_effect = None
-    curves = {"baseline": adapter.curves(fit_units + held_units,
-                                         np.concatenate([base.prediction, base_held.prediction]))}
-    if chosen is not None:
-        result, held, decision, _, ci = refits[chosen]
-        with_effect = {
-            "effect": chosen,
-            "strength": result.value(chosen),
-            "ci95": list(ci),
-            **_errors(adapter, result, fit_units),
-            "heldout_error": relative_rms(held.residual, adapter.data(held_units)),
-            "heldout_chi2_per_dof": chi2_per_dof(held.residual, adapter.sigma, 0),
-            "parameters": dict(zip(result.names, map(float, result.x))),
-            "accepted": decision.accepted,
-            "added_by_user": add is not None,
-            "localise": adapter.localise(fit_units, result.residual),
+    def fit_baseline(self) -> None:
+        a = self.adapter
+        self.base = fit(self._problem(self.fit_units, None))
+        self.base_held = evaluate(self._problem(self.held_units, None), self.base.x)
+        self.baseline = {
+            **self._errors(self.base),
+            "heldout_error": relative_rms(self.base_held.residual, a.data(self.held_units)),
+            "heldout_chi2_per_dof": chi2_per_dof(self.base_held.residual, self.sigma, 0),
+            "parameters": dict(zip(a.base_names, map(float, self.base.x))),
+            "ci95": {n: list(self.base.ci95(n)) for n in a.base_names},
+            "noise_sd": self.sigma,
+            "input_preprocessing": getattr(a, "input_preprocessing", None),
+            "fit_units": [a.unit_labels[i] for i in self.fit_units],
+            "heldout_units": [a.unit_labels[i] for i in self.held_units],
+            "localise": a.localise(self.fit_units, self.base.residual),
+            "localise_heldout": a.localise(self.held_units, self.base_held.residual),
         }
-        curves["with_effect"] = adapter.curves(
-            fit_units + held_units, np.concatenate([result.prediction, held.prediction]))
-    return {
-        "model": adapter.model,
-        "baseline": baseline,
-        "ranking": ranking,
-        "missing_effect": missing,
-        "with_effect": with_effect,
-        "decision_rule": RULE,
-        "_curves": curves,
-    }
+
+    def screen(self, names):
+        """Sensitivity columns at strength 0, every effect in one batched call."""
+        self.classes = {name: type(make_effect(name, 0.0)) for name in names}
+        fd = {name: 0.05 * cls.typical for name, cls in self.classes.items()}
+        shifted = self.adapter.predict_many(
+            self.fit_units, [(name, self.base.x[None, :], np.array([fd[name]])) for name in names])
+        base, sigma = self.base, self.sigma
+        for name, y_h in zip(names, shifted):
+            column = (y_h[0] - base.prediction) / fd[name]
+            self.screens[name] = score_test(name, base.residual / sigma, column / sigma,
+                                            base.jacobian / sigma, self.classes[name].allowed)
+        return {name: Screen(s.score, s.strength_step) for name, s in self.screens.items()}
+
+    def _scanned_starts(self, names, screens) -> list[np.ndarray]:
+        """Each refit's start: the baseline and the best strength of a coarse scan (baseline
+        fixed). Why: the one-step screen estimate is linear in theta and underestimates
+        saturating effects (friction)."""
+        scans = []
+        for name in names:
+            lo, hi = self.classes[name].allowed
+            typical = self.classes[name].typical
+            scans.append(np.unique(np.clip(np.append(typical * SCAN_MULTIPLES, screens[name].strength_step),
+                                           lo + 1e-3 * typical, min(hi, 1e6))))
+        scanned = self.adapter.predict_many(
+            self.fit_units, [(n, np.repeat(self.base.x[None, :], len(g), 0), g) for n, g in zip(names, scans)])
+        data_fit = self.adapter.data(self.fit_units)
+        starts = []
+        for grid, y in zip(scans, scanned):
+            rss = np.where(np.isfinite(y).all(axis=1), np.sum((y - data_fit) ** 2, axis=1), np.inf)
+            starts.append(np.append(self.base.x, grid[np.argmin(rss)]))
+        return starts
+
+    def refit(self, names, screens):
+        """Every effect refitted jointly with the baseline, in lockstep, then its prediction
+        of the held-out units at the fitted parameters."""
+        a, p = self.adapter, len(self.adapter.base_names)
+        problems = [self._problem(self.fit_units, name, x0) for name, x0 in
+                    zip(names, self._scanned_starts(names, screens))]
+
+        def predict_all(batches):
+            return a.predict_many(self.fit_units, [(names[k], X[:, :p], X[:, p]) for k, X in batches])
+
+        # A relative RSS gain below 1e-4 per step is immaterial to every decision made here.
+        fitted = fit_lockstep(problems, predict_all, max_iterations=15, rtol=1e-4)
+        held_predictions = a.predict_many(
+            self.held_units, [(name, r.x[None, :p], r.x[p:]) for name, r in zip(names, fitted)])
+        held_data, fit_data = a.data(self.held_units), a.data(self.fit_units)
+        blocks = time_blocks([a.data([u]).size for u in self.fit_units])
+        fits = {}
+        for name, result, y_held in zip(names, fitted, held_predictions):
+            held = HeldoutPrediction(held_data - y_held[0], y_held[0])
+            fits[name] = CandidateFit(
+                effect=name, strength=result.value(name), strength_sd=robust_stderr(result, name, blocks),
+                allowed=self.classes[name].allowed, rss_fit=result.rss, rss_fit_base=self.base.rss,
+                heldout_rss=float(held.residual @ held.residual), heldout_rss_base=self.base_held.rss,
+                n_heldout=held.residual.size, error=relative_rms(result.residual, fit_data),
+                heldout_error=relative_rms(held.residual, held_data), own=HumanRefit(result, held))
+        return fits
+
+    def second_look(self, fits, decisions):
+        return decisions  # the force levels held out are all the human diagnosis judges on
+
+    def heldout_figures(self, fits):
+        """Every value says as much of a strength: sizes are numbers of values."""
+        n_fit, n_held = self.adapter.data(self.fit_units).size, self.adapter.data(self.held_units).size
+        out = {}
+        for name, f in fits.items():
+            info = heldout_information(f.strength, f.strength_sd, n_fit, [n_held], n_fit + n_held)
+            out[name] = HeldoutFigures.from_information(info, info)
+        return out
+
+    def candidate_fields(self, fit):
+        return {"screen_r2": self.screens[fit.effect].r_squared}
+
+    def baseline_summary(self):
+        return self.baseline
+
+    def with_effect(self, fit, accepted, added_by_user):
+        result, held = fit.own.result, fit.own.held
+        errors = self._errors(result)
+        return WithEffect(
+            effect=fit.effect, strength=fit.strength, ci95=fit.ci95, error=errors["error"],
+            chi2_per_dof=errors["chi2_per_dof"], rss_m2=errors["rss_m2"], heldout_error=fit.heldout_error,
+            heldout_chi2_per_dof=chi2_per_dof(held.residual, self.sigma, 0),
+            parameters=dict(zip(result.names, map(float, result.x))), accepted=accepted,
+            added_by_user=added_by_user, localise=self.adapter.localise(self.fit_units, result.residual),
+            extra={"aicc": errors["aicc"]})
+
+    def curves(self, fit):
+        units = self.fit_units + self.held_units
+        out = {"baseline": self.adapter.curves(
+            units, np.concatenate([self.base.prediction, self.base_held.prediction]))}
+        if fit is not None:
+            out["with_effect"] = self.adapter.curves(
+                units, np.concatenate([fit.own.result.prediction, fit.own.held.prediction]))
+        return out
+
+    def report_keys(self):
+        return {}

@@ -1,7 +1,7 @@
 """Error measures shared by every model: relative RMS, chi^2/dof and a noise estimate.
 
 ``relative_rms(residual, data) = ||residual|| / ||data||`` is the headline error of
-DESIGN.md (T8 displacement for the human, backbone positions for the elephant).
+docs/diagnosis.md (T8 displacement for the human, backbone positions for the elephant).
 ``noise_sd_from_differences`` estimates white measurement noise from the data alone: for a
 signal sampled much faster than it changes, the second difference removes the signal and
 leaves ``e[k+1] - 2 e[k] + e[k-1]`` with variance ``6 sigma^2``; the median absolute

@@ -1,7 +1,8 @@
-"""Writing a diagnosis: DIR/report.json (DESIGN.md contract), DIR/report.md, PNGs, a .rrd.
+"""Writing a diagnosis: DIR/report.json (docs/diagnosis.md contract), DIR/report.md, PNGs, a .rrd.
 
-``write_report(result, out_dir)`` takes the dict of :func:`datagen.diagnosis.loop.run_loop`
-and writes the four artefacts; the recording goes through the viz package's
+``write_report(result, out_dir)`` takes the dict of
+:func:`trunklab.datagen.diagnosis.core.run_diagnosis` (human or elephant) and writes the four
+artefacts; the recording goes through the viz package's
 ``log_diagnosis`` (a leaf: only this writer imports it, and only when it is called).
 """
 
@@ -13,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP
-from datagen.diagnosis.metrics import linear_trend
-from datagen.diagnosis.plots import plot_residual_map, plot_signals
+from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP
+from trunklab.datagen.diagnosis.metrics import linear_trend
+from trunklab.datagen.diagnosis.plots import plot_residual_map, plot_signals
 
 
 def _clean(value):
@@ -56,7 +57,7 @@ def _per_unit_error(curves: list[dict]) -> np.ndarray:
 
 
 def _write_recording(result: dict, path: Path) -> None:
-    from datagen.viz.diagnosis import log_diagnosis
+    from trunklab.datagen.viz.diagnosis import log_diagnosis
 
     curves = result["_curves"]
     before, after = curves["baseline"], curves.get("with_effect")

@@ -1,4 +1,4 @@
-"""Score the diagnosis on planted effects: ``python -m datagen.diagnosis.scorecard``.
+"""Score the diagnosis on planted effects: ``python -m trunklab.datagen.diagnosis.scorecard``.
 
 Plants every human effect at several strengths and noise levels, plus null data, with fresh
 seeds, runs the whole diagnosis on each file (blind: the truth stays in memory here), and
@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
+from trunklab.datagen.progress import progress_bar
 
 STRENGTHS = {
     "stiffness_softening": (0.03, 0.1, 0.3),
@@ -30,7 +30,7 @@ N_NULL_PER_NOISE = 3
 
 
 def protocol(full: bool):
-    from datagen.measurements.synth_human import HumanProtocol
+    from trunklab.datagen.measurements.synth_human import HumanProtocol
 
     if full:
         return HumanProtocol()
@@ -39,17 +39,17 @@ def protocol(full: bool):
 
 
 def run(full: bool = False, progress: bool = True) -> dict:
-    from datagen.diagnosis.loop import run_loop
-    from datagen.diagnosis.run import build_adapter
-    from datagen.human import TrunkParameters
-    from datagen.measurements.synthesize import synthesize
+    from trunklab.datagen.diagnosis.loop import run_loop
+    from trunklab.datagen.diagnosis.run import build_adapter
+    from trunklab.datagen.human import TrunkParameters
+    from trunklab.datagen.measurements.synthesize import synthesize
 
     params = TrunkParameters(stiffness_scale=1.8, mass_scale=0.35, damping_ratio=0.24)
     cases = [(e, s, n) for e, ss in STRENGTHS.items() for s in ss for n in NOISE_SCALES]
     cases += [(None, 0.0, n) for n in NOISE_SCALES for _ in range(N_NULL_PER_NOISE)]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for seed, (effect, strength, noise) in enumerate(tqdm(cases, disable=not progress,
+        for seed, (effect, strength, noise) in enumerate(progress_bar(cases, enabled=progress,
                                                                 desc="scorecard")):
             hidden = "none" if effect is None else f"{effect}={strength}"
             path = synthesize("human", hidden, noise, 1000 + seed, Path(tmp) / f"m{seed}.parquet",
@@ -106,7 +106,7 @@ def summarise(rows: list[dict]) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m datagen.diagnosis.scorecard")
+    parser = argparse.ArgumentParser(prog="python -m trunklab.datagen.diagnosis.scorecard")
     parser.add_argument("--full", action="store_true", help="2 s at 2 kHz, five force levels")
     parser.add_argument("--json", default=None, help="write the figures here")
     args = parser.parse_args(argv)

@@ -5,7 +5,7 @@ d0/F, damped frequency f_d and damping ratio zeta do not depend on the force lev
 test of linearity on a Table-2-like file is: fit one linear parameter set per subject to all
 its usable rows, and look at the trends of the residuals with force. Each candidate effect
 is then refitted jointly with the linear parameters. Model rows are identified exactly as
-the experiment identifies its responses (``datagen.human.identify_response`` on the
+the experiment identifies its responses (``trunklab.datagen.human.identify_response`` on the
 model's step response to the table's force), so like is compared with like.
 
 Rows whose measured quantities contradict each other (``RowCheck.usable``) are flagged and
@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.diagnosis.fitting import FitProblem
-from datagen.diagnosis.human_batch import simulate_groups
-from datagen.diagnosis.lockstep import fit_lockstep
-from datagen.diagnosis.metrics import linear_trend
-from datagen.diagnosis.threads import single_thread_blas
-from datagen.effects import effect_names, make_effect
-from datagen.measurements.human_table import load_human_table
+from trunklab.datagen.diagnosis.fitting import FitProblem
+from trunklab.datagen.diagnosis.human_batch import simulate_groups
+from trunklab.datagen.diagnosis.lockstep import fit_lockstep
+from trunklab.datagen.diagnosis.metrics import linear_trend
+from trunklab.datagen.diagnosis.threads import single_thread_blas
+from trunklab.datagen.effects import effect_names, make_effect
+from trunklab.datagen.measurements.human_table import load_human_table
 
 SIGMA = np.array([0.03, 0.03, 0.02])  # log(d0/F), log(f_d), zeta
 FEATURES = ("log_compliance", "log_damped_frequency", "damping_ratio")
@@ -37,7 +37,7 @@ STEP = np.array([1e-3, 1e-3, 1e-4])
 
 
 def _features(t, displacement, force_max_N):
-    from datagen.human import identify_response
+    from trunklab.datagen.human import identify_response
 
     f = identify_response(t, displacement, np.full_like(t, force_max_N))
     return np.array([np.log(f.d0_m / force_max_N), np.log(f.wd_Hz), f.damping_ratio])
@@ -50,7 +50,7 @@ def _observed(row) -> np.ndarray:
 
 class _TableModel:
     def __init__(self, anthropometry, forces_N):
-        from datagen.human import step_force
+        from trunklab.datagen.human import step_force
 
         self.anthropometry = anthropometry
         self.forces_N = np.asarray(forces_N, float)
@@ -101,7 +101,7 @@ def _fit_all(model, rows, observed, candidates, x0):
 
 
 def diagnose_table(path: str | Path, progress: bool = False) -> dict:
-    from datagen.human import SUBJECTS
+    from trunklab.datagen.human import SUBJECTS
 
     frame, checks = load_human_table(path)
     candidates = effect_names("human")

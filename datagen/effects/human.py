@@ -1,12 +1,16 @@
 """Human-trunk effects: nonlinear forces that act at T8 inside the modal Newmark dynamics.
 
-Contract: each effect is a frozen :class:`~datagen.effects.base.Effect` with model "human"
-and a method ``t8_force(displacement_m, velocity_m_per_s, context)`` returning the extra
-internal force at T8 (N, positive resisting forward motion) and its partial derivatives
-with respect to T8's anterior displacement and velocity. The force is applied at T8 against
-the external push and projected on the modes; each Newmark step solves it with a scalar
-Newton iteration (``datagen.human.nonlinear``). At strength 0 the force is identically zero,
-and the trunk takes the linear filter path, so the baseline is reproduced exactly.
+Contract: each effect is a frozen :class:`~trunklab.datagen.effects.base.Effect` with model "human"
+and a method ``force(strength, displacement_m, velocity_m_per_s, context)`` returning the
+extra internal force at T8 (N, positive resisting forward motion). The strength is passed
+explicitly (an array, one value per row, when the diagnosis batches candidates), so the
+hook is elementwise in all of its array arguments and must give 0 at strength 0.
+``force_with_derivatives`` adds the partial derivatives with respect to T8's anterior
+displacement and velocity; its default takes central finite differences of ``force``, and
+the shipped effects give theirs in closed form. The force is applied at T8 against the
+external push and projected on the modes; each Newmark step solves it with a scalar Newton
+iteration (``trunklab.datagen.human.nonlinear``). At strength 0 the trunk takes the linear
+filter path, so the baseline is reproduced exactly.
 
 Strength scales, chosen so that a ``typical`` strength changes a 90–120 N step response
 (T8 overshoot 18–30 mm, peak speed about 0.2 m/s) by a few to tens of percent:
@@ -29,7 +33,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from datagen.effects.base import Effect
+from trunklab.datagen.effects.base import Effect
 
 
 @dataclass(frozen=True)
@@ -39,12 +43,34 @@ class HumanEffectContext:
     static_t8_stiffness_N_per_m: float
 
 
+# Finite-difference steps of the default derivatives: far below the millimetres and
+# centimetres per second of a step response, far above round-off of the force.
+FD_DISPLACEMENT_M = 1e-7
+FD_VELOCITY_M_PER_S = 1e-6
+
+
 @dataclass(frozen=True)
 class HumanEffect(Effect):
     model: ClassVar[str] = "human"
 
+    def force(self, strength, displacement_m, velocity_m_per_s, context: HumanEffectContext):
+        """Extra internal force at T8, N (positive resists forward motion); elementwise."""
+        raise NotImplementedError(f"{type(self).__name__} defines no force()")
+
+    def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s,
+                               context: HumanEffectContext):
+        """(force, d force/d displacement, d force/d velocity); central differences of
+        :meth:`force` unless an effect gives them in closed form."""
+        u, v = np.asarray(displacement_m, dtype=float), np.asarray(velocity_m_per_s, dtype=float)
+        hu, hv = FD_DISPLACEMENT_M, FD_VELOCITY_M_PER_S
+        f = self.force(strength, u, v, context)
+        d_du = (self.force(strength, u + hu, v, context) - self.force(strength, u - hu, v, context)) / (2 * hu)
+        d_dv = (self.force(strength, u, v + hv, context) - self.force(strength, u, v - hv, context)) / (2 * hv)
+        return f, d_du, d_dv
+
     def t8_force(self, displacement_m, velocity_m_per_s, context: HumanEffectContext):
-        raise NotImplementedError
+        """What the dynamics call: :meth:`force_with_derivatives` at this effect's strength."""
+        return self.force_with_derivatives(self.strength, displacement_m, velocity_m_per_s, context)
 
 
 @dataclass(frozen=True)
@@ -55,13 +81,17 @@ class StiffnessSoftening(HumanEffect):
     typical: ClassVar[float] = 0.1
     reference_displacement_m: ClassVar[float] = 0.020
 
-    def t8_force(self, displacement_m, velocity_m_per_s, context):
+    def force(self, strength, displacement_m, velocity_m_per_s, context):
+        u = displacement_m
+        return -strength * context.static_t8_stiffness_N_per_m * u**3 / (self.reference_displacement_m**2 + u * u)
+
+    def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s, context):
         u = displacement_m
         k = context.static_t8_stiffness_N_per_m
         ref2 = self.reference_displacement_m**2
         denom = ref2 + u * u
-        force = -self.strength * k * u**3 / denom
-        d_du = -self.strength * k * u * u * (3.0 * ref2 + u * u) / denom**2
+        force = -strength * k * u**3 / denom
+        d_du = -strength * k * u * u * (3.0 * ref2 + u * u) / denom**2
         return force, d_du, np.zeros_like(u)
 
 
@@ -72,9 +102,12 @@ class QuadraticDamping(HumanEffect):
     allowed: ClassVar[tuple[float, float]] = (0.0, 5000.0)
     typical: ClassVar[float] = 150.0
 
-    def t8_force(self, displacement_m, velocity_m_per_s, context):
+    def force(self, strength, displacement_m, velocity_m_per_s, context):
+        return strength * velocity_m_per_s * np.abs(velocity_m_per_s)
+
+    def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s, context):
         v = velocity_m_per_s
-        return self.strength * v * np.abs(v), np.zeros_like(v), 2.0 * self.strength * np.abs(v)
+        return strength * v * np.abs(v), np.zeros_like(v), 2.0 * strength * np.abs(v)
 
 
 @dataclass(frozen=True)
@@ -85,8 +118,11 @@ class CoulombFriction(HumanEffect):
     typical: ClassVar[float] = 2.0
     regularisation_velocity_m_per_s: ClassVar[float] = 0.005
 
-    def t8_force(self, displacement_m, velocity_m_per_s, context):
+    def force(self, strength, displacement_m, velocity_m_per_s, context):
+        return strength * np.tanh(velocity_m_per_s / self.regularisation_velocity_m_per_s)
+
+    def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s, context):
         x = velocity_m_per_s / self.regularisation_velocity_m_per_s
         tanh = np.tanh(x)
-        d_dv = self.strength * (1.0 - tanh * tanh) / self.regularisation_velocity_m_per_s
-        return self.strength * tanh, np.zeros_like(x), d_dv
+        d_dv = strength * (1.0 - tanh * tanh) / self.regularisation_velocity_m_per_s
+        return strength * tanh, np.zeros_like(x), d_dv

@@ -10,7 +10,7 @@ Public API (documented in docs/elephant.md)::
     segment_curvature_components, trunk_volume,
     tip_position, movement_class
     interpolate_shapes                               Eqs. 15-16
-    generate_reaching_trials, trials_from_frame      synthetic data in the DESIGN.md schema
+    generate_reaching_trials, trials_from_frame      synthetic data in the docs/diagnosis.md schema
     reaching_programme                               one trial's smooth force programme
     Synergy, synergy_programme                       the nine-number reach force model
     synthesise_dorsal_markers, reconstruct_centres   dorsal markers and ellipse-fit centres
@@ -18,9 +18,9 @@ Public API (documented in docs/elephant.md)::
     fit_stereotypical_laws, invert_laws              Eqs. 12-14
 """
 
-from datagen.elephant.dynamics import BatchTrajectory, simulate_batch
-from datagen.elephant.geometry import TrunkGeometry
-from datagen.elephant.kinematics import (
+from trunklab.datagen.elephant.dynamics import BatchTrajectory, simulate_batch
+from trunklab.datagen.elephant.geometry import TrunkGeometry
+from trunklab.datagen.elephant.kinematics import (
     movement_class,
     segment_curvature,
     segment_curvature_components,
@@ -28,20 +28,20 @@ from datagen.elephant.kinematics import (
     tip_position,
     trunk_volume,
 )
-from datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
-from datagen.elephant.reaching import interpolate_shapes
-from datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
-from datagen.elephant.synergy import Synergy, synergy_programme
-from datagen.elephant.synthetic import generate_reaching_trials, reaching_programme, trials_from_frame
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
+from trunklab.datagen.elephant.reaching import interpolate_shapes
+from trunklab.datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
+from trunklab.datagen.elephant.synergy import Synergy, synergy_programme
+from trunklab.datagen.elephant.synthetic import generate_reaching_trials, reaching_programme, trials_from_frame
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 _LAZY = {
-    "estimate_forces": "datagen.elephant.estimation",
-    "ForceEstimate": "datagen.elephant.estimation",
-    "choose_smoothness_weight": "datagen.elephant.estimation",
-    "fit_stereotypical_laws": "datagen.elephant.laws",
-    "invert_laws": "datagen.elephant.laws",
-    "StereotypicalLaws": "datagen.elephant.laws",
+    "estimate_forces": "trunklab.datagen.elephant.estimation",
+    "ForceEstimate": "trunklab.datagen.elephant.estimation",
+    "choose_smoothness_weight": "trunklab.datagen.elephant.estimation",
+    "fit_stereotypical_laws": "trunklab.datagen.elephant.laws",
+    "invert_laws": "trunklab.datagen.elephant.laws",
+    "StereotypicalLaws": "trunklab.datagen.elephant.laws",
 }
 
 

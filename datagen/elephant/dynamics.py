@@ -7,7 +7,7 @@ tensions (B, n_ctrl, R), held constant over each control interval of 1/control_h
 paper drives its model at 100 Hz). It returns a :class:`BatchTrajectory` sampled at
 record_hz. Same inputs give the same output; no randomness here.
 
-Time step: the default is the explicit bound of :func:`datagen.elephant.rods.stable_time_step`
+Time step: the default is the explicit bound of :func:`trunklab.datagen.elephant.rods.stable_time_step`
 rounded down so that it divides the control and record periods exactly. Velocity-dependent
 forces (Kelvin-Voigt, drag) use the half-step velocity, the usual explicit treatment
 (first order in the damping force only; the measured tip gap to solve_ivp stays far below
@@ -25,14 +25,15 @@ from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
-from tqdm.auto import tqdm
+from trunklab.datagen.progress import progress_bar
 
-from datagen.elephant.geometry import NODES_PER_SECTION
-from datagen.elephant.kernel import BatchKernel, padded_batch
-from datagen.elephant.rods import stable_time_step
-from datagen.elephant.statics import static_equilibrium
-from datagen.elephant.trunk import ElephantTrunk
-from datagen.errors import InputError
+from trunklab.datagen.elephant.geometry import NODES_PER_SECTION
+from trunklab.datagen.elephant.kernel import BatchKernel, padded_batch
+from trunklab.datagen.elephant.node_forces import batch_node_forces
+from trunklab.datagen.elephant.rods import stable_time_step
+from trunklab.datagen.elephant.statics import static_equilibrium
+from trunklab.datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.errors import InputError
 
 CONTROL_HZ = 100.0
 
@@ -116,6 +117,87 @@ def _as_trunks(trunk, batch_hint: int | None) -> list:
     return trunks
 
 
+@dataclass(frozen=True)
+class _Clock:
+    """Steps of one simulation: how many, and every how many steps a record and a control
+    switch fall."""
+
+    dt_s: float
+    n_steps: int
+    per_record: int
+    per_control: int
+    n_ctrl: int
+
+    def control_at(self, step: int) -> int:
+        return min(step // self.per_control, self.n_ctrl - 1)
+
+
+def _batch_controls(trunk: ElephantTrunk, segment_forces, rod_tensions_N) -> np.ndarray:
+    """Active tensions (B, n_ctrl, R) from per-segment forces or given per rod, checked."""
+    if rod_tensions_N is None:
+        if segment_forces is None:
+            raise InputError("give segment_forces (B, n_ctrl, 9, 3) or rod_tensions_N")
+        f = np.asarray(segment_forces, dtype=float)
+        if f.ndim != 4:
+            raise InputError(f"segment_forces must be (B, n_ctrl, 9, 3), got shape {f.shape}")
+        return trunk.rod_tensions(f)  # clipped; the force map is shared
+    controls = np.asarray(rod_tensions_N, dtype=float)
+    if controls.ndim != 3 or controls.shape[2] != trunk.topology.n_rods:
+        raise InputError(f"rod_tensions_N must be (B, n_ctrl, {trunk.topology.n_rods})")
+    if not np.all(np.isfinite(controls)):
+        raise InputError("rod_tensions_N contain NaN or inf")
+    return controls
+
+
+def _kernel(trunks: list, pad: np.ndarray) -> BatchKernel:
+    """The accelerations of the padded batch: per-member stiffness and damping where the
+    trunks differ, and the effects' node-force hooks where any has one."""
+    per_member = None
+    if len(trunks) > 1:
+        per_member = (np.stack([trunks[b].rod_stiffness_N_m for b in pad], axis=1),
+                      np.stack([trunks[b].rod_damping_N_s_m for b in pad], axis=1))
+    members = np.minimum(pad, len(trunks) - 1)  # one trunk for all, or one per member
+    return BatchKernel(trunks[0].rod_system, pad.size, per_member, batch_node_forces(trunks, members))
+
+
+def _integrate(accelerations: BatchKernel, x, v, ctrl_T, clock: _Clock, record_velocities: bool,
+               progress: bool):
+    """Velocity Verlet in place on x and v; returns the records (n_rec, N, 3, B) of positions
+    and (optionally) velocities, and the control index applied at each record."""
+    n_rec = clock.n_steps // clock.per_record + 1
+    rec_x = np.empty((n_rec,) + x.shape)
+    rec_v = np.empty_like(rec_x) if record_velocities else None
+    rec_tension_idx = np.empty(n_rec, dtype=np.int64)
+    rec_x[0], rec_tension_idx[0] = x, 0
+    if rec_v is not None:
+        rec_v[0] = v
+    acc = accelerations(x, v, ctrl_T[0])
+    # Steps are taken in chunks between events (a control switch, a record); within a
+    # chunk the control is constant and the kernel runs the steps in one compiled loop.
+    chunk = math.gcd(clock.per_control, clock.per_record)
+    bar = progress_bar(total=clock.n_steps, enabled=progress, desc="rod dynamics", mininterval=0.5, leave=False)
+    step = 0
+    while step < clock.n_steps:
+        n = min(chunk, clock.n_steps - step)
+        # Every step's closing half-kick uses the control of the interval it integrates.
+        acc = accelerations.advance(x, v, acc, ctrl_T[clock.control_at(step)], n, clock.dt_s)
+        step += n
+        bar.update(n)
+        # At a control switch the opening half-kick of the next step gets a fresh evaluation
+        # with the new control (otherwise each switch costs an O(dt) impulse error).
+        next_ctrl = clock.control_at(step)
+        if step % clock.per_control == 0 and next_ctrl != (step - 1) // clock.per_control:
+            acc = accelerations(x, v, ctrl_T[next_ctrl])
+        if step % clock.per_record == 0:
+            r = step // clock.per_record
+            rec_x[r] = x
+            if rec_v is not None:
+                rec_v[r] = v
+            rec_tension_idx[r] = next_ctrl
+    bar.close()
+    return rec_x, rec_v, rec_tension_idx
+
+
 def simulate_batch(
     trunk: "ElephantTrunk | Sequence[ElephantTrunk]",
     segment_forces: np.ndarray | None,
@@ -139,35 +221,20 @@ def simulate_batch(
     """
     n_given = None if isinstance(trunk, ElephantTrunk) else len(trunk)
     trunks = _as_trunks(trunk, None)
-    trunk = trunks[0]
-    if rod_tensions_N is None:
-        if segment_forces is None:
-            raise InputError("give segment_forces (B, n_ctrl, 9, 3) or rod_tensions_N")
-        f = np.asarray(segment_forces, dtype=float)
-        if f.ndim != 4:
-            raise InputError(f"segment_forces must be (B, n_ctrl, 9, 3), got shape {f.shape}")
-        controls = trunk.rod_tensions(f)  # (B, n_ctrl, R), clipped; the force map is shared
-    else:
-        controls = np.asarray(rod_tensions_N, dtype=float)
-        if controls.ndim != 3 or controls.shape[2] != trunk.topology.n_rods:
-            raise InputError(f"rod_tensions_N must be (B, n_ctrl, {trunk.topology.n_rods})")
-        if not np.all(np.isfinite(controls)):
-            raise InputError("rod_tensions_N contain NaN or inf")
+    controls = _batch_controls(trunks[0], segment_forces, rod_tensions_N)
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"duration_s must be > 0, got {duration_s!r}")
     batch, n_ctrl, _ = controls.shape
     if n_given is not None and n_given != batch:
         raise InputError(f"{n_given} trunks for a batch of {batch}")
-    system = trunk.rod_system
     dt = min(default_time_step(t, record_hz, control_hz) for t in trunks) if dt_s is None else float(dt_s)
     if not dt > 0:
         raise InputError(f"dt_s must be > 0, got {dt_s!r}")
-    n_steps = int(round(duration_s / dt))
-    steps_per_record = max(1, int(round(1.0 / (record_hz * dt))))
-    steps_per_control = max(1, int(round(1.0 / (control_hz * dt))))
-
+    clock = _Clock(dt_s=dt, n_steps=int(round(duration_s / dt)),
+                   per_record=max(1, int(round(1.0 / (record_hz * dt)))),
+                   per_control=max(1, int(round(1.0 / (control_hz * dt)))), n_ctrl=n_ctrl)
     x0 = _equilibria(trunks, controls[:, 0]) if initial_positions_m is None else \
-        np.broadcast_to(np.asarray(initial_positions_m, float), (batch, trunk.n_nodes, 3))
+        np.broadcast_to(np.asarray(initial_positions_m, float), (batch, trunks[0].n_nodes, 3))
     v0 = np.zeros_like(x0) if initial_velocities_m_s is None else \
         np.broadcast_to(np.asarray(initial_velocities_m_s, float), x0.shape)
     # The kernel runs a padded batch (copies of the last member, dropped at the end).
@@ -180,47 +247,10 @@ def simulate_batch(
     ctrl_T = np.empty((n_ctrl, controls.shape[2], pad.size))
     ctrl_T[..., :batch] = np.transpose(controls, (1, 2, 0))
     ctrl_T[..., batch:] = controls[-1][..., None]  # padding: copies of the last member
-
-    n_rec = n_steps // steps_per_record + 1
-    rec_x = np.empty((n_rec, trunk.n_nodes, 3, pad.size))
-    rec_v = np.empty_like(rec_x) if record_velocities else None
-    rec_tension_idx = np.empty(n_rec, dtype=np.int64)
-    rec_x[0], rec_tension_idx[0] = x, 0
-    if rec_v is not None:
-        rec_v[0] = v
-
-    per_member = None
-    if len(trunks) > 1:
-        per_member = (np.stack([trunks[b].rod_stiffness_N_m for b in pad], axis=1),
-                      np.stack([trunks[b].rod_damping_N_s_m for b in pad], axis=1))
-    accelerations = BatchKernel(system, pad.size, per_member)
-    acc = accelerations(x, v, ctrl_T[0])
-    # Steps are taken in chunks between events (a control switch, a record); within a
-    # chunk the control is constant and the kernel runs the steps in one compiled loop.
-    chunk = math.gcd(steps_per_control, steps_per_record)
-    bar = tqdm(total=n_steps, disable=not progress, desc="rod dynamics", mininterval=0.5, leave=False)
-    step = 0
-    while step < n_steps:
-        n = min(chunk, n_steps - step)
-        # Every step's closing half-kick uses the control of the interval it integrates.
-        acc = accelerations.advance(x, v, acc, ctrl_T[min(step // steps_per_control, n_ctrl - 1)], n, dt)
-        step += n
-        bar.update(n)
-        # At a control switch the opening half-kick of the next step gets a fresh evaluation
-        # with the new control (otherwise each switch costs an O(dt) impulse error).
-        next_ctrl = min(step // steps_per_control, n_ctrl - 1)
-        if step % steps_per_control == 0 and next_ctrl != (step - 1) // steps_per_control:
-            acc = accelerations(x, v, ctrl_T[next_ctrl])
-        if step % steps_per_record == 0:
-            r = step // steps_per_record
-            rec_x[r] = x
-            if rec_v is not None:
-                rec_v[r] = v
-            rec_tension_idx[r] = next_ctrl
-    bar.close()
-    t = np.arange(n_rec) * steps_per_record * dt
+    rec_x, rec_v, rec_tension_idx = _integrate(_kernel(trunks, pad), x, v, ctrl_T, clock,
+                                                record_velocities, progress)
     return BatchTrajectory(
-        t_s=t,
+        t_s=np.arange(rec_x.shape[0]) * clock.per_record * dt,
         positions_m=np.transpose(rec_x[..., :batch], (3, 0, 1, 2)),
         velocities_m_s=None if rec_v is None else np.transpose(rec_v[..., :batch], (3, 0, 1, 2)),
         dt_s=dt,

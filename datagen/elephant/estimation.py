@@ -46,10 +46,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import savgol_filter
 
-from datagen.elephant.rods import internal_forces
-from datagen.elephant.synthetic import muscle_areas_m2
-from datagen.elephant.trunk import ElephantTrunk
-from datagen.errors import InputError
+from trunklab.datagen.elephant.rods import internal_forces
+from trunklab.datagen.elephant.synthetic import muscle_areas_m2
+from trunklab.datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.errors import InputError
 
 MAX_MUSCLE_STRESS_PA = 3.0e5
 SG_WINDOW, SG_POLYORDER = 11, 3
@@ -185,7 +185,7 @@ def estimate_forces(trunk: ElephantTrunk, t_s, positions_m, smoothness_weight: f
     """Per-step convex estimate of (dF_L, F_mL, F_R) from node positions (n_t, 50, 3)."""
     import time
 
-    from tqdm.auto import tqdm
+    from trunklab.datagen.progress import progress_bar
 
     x_all = np.asarray(positions_m, dtype=float)
     if x_all.ndim != 3 or x_all.shape[1:] != (trunk.n_nodes, 3):
@@ -202,7 +202,7 @@ def estimate_forces(trunk: ElephantTrunk, t_s, positions_m, smoothness_weight: f
     resid, active, times = np.empty(n_t), np.zeros(n_t, dtype=int), np.empty(n_t)
     statuses = []
     f_prev = np.zeros(problem.n)
-    for k in tqdm(range(n_t), disable=not progress, desc="force estimation", leave=False):
+    for k in progress_bar(range(n_t), enabled=progress, desc="force estimation", leave=False):
         G, r = step_system(trunk, x_all[k], vel[k], acc[k])
         q, R = np.linalg.qr(G / force_ref)
         lam = smoothness_weight if k > 0 else 0.0

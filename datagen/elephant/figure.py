@@ -1,4 +1,4 @@
-"""Topology figure of the rod model: ``python -m datagen.elephant.figure OUT.png``.
+"""Topology figure of the rod model: ``python -m trunklab.datagen.elephant.figure OUT.png``.
 
 Contract: :func:`draw_topology` writes a PNG with the 50-node truss at rest (side view of
 the whole trunk, coloured by rod kind) and one segment in 3D with its node names, so the
@@ -11,8 +11,8 @@ import sys
 
 import numpy as np
 
-from datagen.elephant.geometry import NODE_NAMES
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.geometry import NODE_NAMES
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 COLOURS = {"dorsal": "tab:red", "ventral": "tab:blue", "lateral": "tab:purple", "radial": "tab:green",
            "ring": "tab:orange", "diagonal": "0.6", "core": "k"}

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 NODES_PER_SECTION = 5
 NODE_NAMES = ("O", "P", "B", "Q", "A")  # centre, dorsal, lateral +y, ventral, lateral -y

@@ -1,7 +1,7 @@
 """Hydrostatic (bulk) resistance of each segment's enclosed volume: the muscular hydrostat.
 
 Contract: :class:`SegmentVolumes` describes the closed polyhedron of every segment (the same
-surface as :func:`datagen.elephant.kinematics.trunk_volume`: the distal section fanned from
+surface as :func:`trunklab.datagen.elephant.kinematics.trunk_volume`: the distal section fanned from
 its centre, four side faces fanned from their mean points, volumes taken against the
 segment's proximal centre) as sparse gather/scatter matrices. With a bulk modulus kappa the
 stored energy is U = sum_k kappa (V_k - V0_k)^2 / (2 V0_k), so each segment carries the

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from datagen.elephant.dynamics import default_time_step
-from datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.dynamics import default_time_step
+from trunklab.datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 
 def model_info() -> dict:

@@ -3,7 +3,7 @@
 Contract: ``BatchKernel(system, batch)`` holds the rods' parameters as contiguous
 (rod, batch) arrays and one output buffer; ``kernel(x, v, active)`` returns node
 accelerations (N, 3, B) for positions and velocities laid out (node, xyz, batch) and active
-tensions (R, B), equal to round-off to :func:`datagen.elephant.rods.accelerations` (the
+tensions (R, B), equal to round-off to :func:`trunklab.datagen.elephant.rods.accelerations` (the
 readable reference, which the tests compare it with). The returned array is the kernel's
 own buffer, overwritten by the next call. ``kernel.advance(x, v, acc, active, n, dt)``
 takes n kick-drift-kick steps under one control in one compiled loop (the per-step Python
@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from datagen.elephant.hydrostatics import pressure_forces
-from datagen.elephant.rods import RodSystem
+from trunklab.datagen.elephant.hydrostatics import pressure_forces
+from trunklab.datagen.elephant.rods import RodSystem
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -109,8 +109,10 @@ def padded_batch(batch: int) -> int:
 class BatchKernel:
     """Accelerations of a batch of rod systems of one geometry, with a reused buffer."""
 
-    def __init__(self, system: RodSystem, batch: int, per_member=None):
-        """``per_member``: optional (stiffness (R, B), damping (R, B)) overriding the system's."""
+    def __init__(self, system: RodSystem, batch: int, per_member=None, extra_forces=None):
+        """``per_member``: optional (stiffness (R, B), damping (R, B)) overriding the system's;
+        ``extra_forces``: optional ``f(x, v) -> (N, 3, B)`` node forces added to the rods'
+        (effects' node-force hooks, :mod:`trunklab.datagen.elephant.node_forces`)."""
         n_rods = system.n_rods
         k, c = system.stiffness_N_m[:, None], system.damping_N_s_m[:, None]
         if per_member is not None:
@@ -128,6 +130,7 @@ class BatchKernel:
         self.gravity = np.ascontiguousarray(free[:, None] * system.gravity_m_s2[None, :])
         self.drag = system.drag_per_s * free
         self.volumes = system.volumes
+        self.extra_forces = extra_forces
         self._out = np.empty((system.n_nodes, 3, batch))
         self._work = tuple(np.empty(batch) for _ in range(4))
 
@@ -137,6 +140,8 @@ class BatchKernel:
                     x, v, active, out, *self._work)
         if self.volumes is not None:
             out += pressure_forces(self.volumes, x)
+        if self.extra_forces is not None:
+            out += self.extra_forces(x, v)
         _to_accelerations(out, self.inv_m, self.gravity, self.drag, v)
         return out
 
@@ -147,10 +152,10 @@ class BatchKernel:
         buffer, as returned by a call) and the returned array those at the end.
 
         Compiled as one loop; a system with the hydrostatic term (sparse products the
-        compiled code does not do) takes the same steps in Python."""
+        compiled code does not do) or extra node forces takes the same steps in Python."""
         if acc is not self._out:
             self._out[...] = acc
-        if self.volumes is None:
+        if self.volumes is None and self.extra_forces is None:
             _advance(n_steps, dt, self.rods, self.k, self.c, self.rest, self.damped, self.inv_m,
                      self.gravity, self.drag, x, v, active, self._out, *self._work)
             return self._out

@@ -36,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 CURVATURE_THRESHOLD_DEG_M = 20.0
 ELONGATION_THRESHOLD_M = 0.02

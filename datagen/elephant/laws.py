@@ -12,7 +12,7 @@ segment given a desired (K, L): a 3 x 3 linear system per segment, shared by eve
 step. An (almost) singular system is reported as an InputError naming the segment.
 
 K is whatever curvature the caller passes. With the signed in-plane curvature
-(:func:`datagen.elephant.kinematics.segment_curvature_signed`, > 0 dorsal) Eq. 12 is linear
+(:func:`trunklab.datagen.elephant.kinematics.segment_curvature_signed`, > 0 dorsal) Eq. 12 is linear
 through zero for reaches that bend both ways; with the unsigned norm of Eq. 2 it only holds
 on one-direction reaches (the paper's), because K(dF_L) is then V-shaped.
 
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 CONDITION_LIMIT = 1e12
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.elephant.geometry import NODES_PER_SECTION
-from datagen.errors import InputError
+from trunklab.datagen.elephant.geometry import NODES_PER_SECTION
+from trunklab.datagen.errors import InputError
 
 
 def synthesise_dorsal_markers(positions_m: np.ndarray, trunk, noise_m: float = 0.0, rng=None,

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 SAMPLING_HZ = 100.0
 

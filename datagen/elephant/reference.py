@@ -1,7 +1,7 @@
 """Reference integrator: scipy ``solve_ivp`` (RK45, the paper's ode45) for one trunk.
 
 Contract: :func:`simulate_reference` integrates the same equations as
-:func:`datagen.elephant.dynamics.simulate_batch` (same forces, damping, gravity and
+:func:`trunklab.datagen.elephant.dynamics.simulate_batch` (same forces, damping, gravity and
 piecewise-constant controls) for a single trunk with adaptive RK45 and tight tolerances,
 and returns positions (n_t, N, 3) at the record times. It is slow by design and serves as
 the accuracy reference for the batched integrator.
@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from datagen.elephant.dynamics import CONTROL_HZ
-from datagen.elephant.rods import accelerations
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ
+from trunklab.datagen.elephant.rods import accelerations
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 
 def simulate_reference(trunk: ElephantTrunk, rod_tensions_N: np.ndarray, duration_s: float,

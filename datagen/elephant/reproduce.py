@@ -8,9 +8,9 @@ L MAE for B and BE, ``tip_mae_*``, ``tip_rmae_B``, ``tip_rmae_BE``, ``volume_pct
 
 Steps, as in the paper:
 
-1. seeded reaching trials (:mod:`datagen.elephant.synthetic`); the estimator sees all 50
+1. seeded reaching trials (:mod:`trunklab.datagen.elephant.synthetic`); the estimator sees all 50
    node trajectories (the paper's ellipse-fitted sections), optionally with noise;
-2. per-step force estimation (:mod:`datagen.elephant.estimation`), smoothness weight by
+2. per-step force estimation (:mod:`trunklab.datagen.elephant.estimation`), smoothness weight by
    the L-curve on the first trial;
 3. Eqs. 12-14 fitted per segment on the pooled (K, L, estimated forces) samples;
 4. each trial's initial and final (K, L) interpolated at 100 Hz (Eqs. 15-16), the laws
@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
-from datagen.elephant.kinematics import segment_curvature, segment_lengths, trunk_volume
-from datagen.elephant.laws import fit_stereotypical_laws, invert_laws
-from datagen.elephant.reaching import interpolate_shapes
-from datagen.elephant.synthetic import generate_reaching_trials
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
+from trunklab.datagen.elephant.kinematics import segment_curvature, segment_lengths, trunk_volume
+from trunklab.datagen.elephant.laws import fit_stereotypical_laws, invert_laws
+from trunklab.datagen.elephant.reaching import interpolate_shapes
+from trunklab.datagen.elephant.synthetic import generate_reaching_trials
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 PAPER = {
     "tip_rmae_pct": {"B": 4.52, "BE": 5.23},
@@ -53,7 +53,7 @@ def _slope(values) -> float:
 
 
 def _estimate_all(trunk, truth, lam, rng, noise_m=0.0, trials=None, window=slice(None)):
-    from datagen.elephant.estimation import StepProblem, estimate_forces
+    from trunklab.datagen.elephant.estimation import StepProblem, estimate_forces
 
     problem = StepProblem(trunk)
     out = []
@@ -77,13 +77,13 @@ def _correlations(K, L, F):
 def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(),
               progress: bool = True) -> dict:
     """Run the pipeline; see the module docstring."""
-    from tqdm.auto import tqdm
+    from trunklab.datagen.progress import progress_bar
 
-    from datagen.elephant.estimation import choose_smoothness_weight
+    from trunklab.datagen.elephant.estimation import choose_smoothness_weight
 
     trunk = ElephantTrunk(effects=effects)
     rng = np.random.default_rng(seed + 1)
-    bar = tqdm(total=5, desc="elephant reproduce", disable=not progress)
+    bar = progress_bar(total=5, desc="elephant reproduce", enabled=progress)
     frame, truth = generate_reaching_trials(n_trials, seed, trunk=trunk)
     classes = frame.groupby("trial")["movement_class"].first().to_dict()
     bar.update()

@@ -7,7 +7,7 @@ positions, so large rotations are handled without small-angle assumptions.
 
 Sign convention: a rod's tension T > 0 pulls its two end nodes towards each other. The
 total tension is passive ``k (l - L0) + c dl/dt`` plus the active (muscle) tension. An
-optional hydrostatic bulk term (``volumes``, :mod:`datagen.elephant.hydrostatics`) adds
+optional hydrostatic bulk term (``volumes``, :mod:`trunklab.datagen.elephant.hydrostatics`) adds
 segment pressures to the forces, tangent and energy.
 
 The batched force routine works on arrays laid out (node, xyz, batch) so that gathering a
@@ -23,7 +23,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from datagen.elephant.hydrostatics import SegmentVolumes, bulk_energy, bulk_tangent, pressure_forces
+from trunklab.datagen.elephant.hydrostatics import SegmentVolumes, bulk_energy, bulk_tangent, pressure_forces
 
 
 @dataclass(frozen=True, eq=False)

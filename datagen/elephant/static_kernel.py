@@ -2,8 +2,8 @@
 
 Contract: :func:`rod_forces` and :func:`rod_tangent` take a :class:`RodSystem`, positions
 x (N, 3) and active tensions (R,) or None, and return exactly what
-:func:`datagen.elephant.rods.internal_forces` (without velocities) and
-:func:`datagen.elephant.rods.tangent_stiffness` return: the same operations in the same
+:func:`trunklab.datagen.elephant.rods.internal_forces` (without velocities) and
+:func:`trunklab.datagen.elephant.rods.tangent_stiffness` return: the same operations in the same
 order, so the results are equal bit for bit (the tests check it), hydrostatic terms
 included. The readable versions in ``rods.py`` stay the reference.
 
@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from datagen.elephant.hydrostatics import bulk_tangent, pressure_forces
-from datagen.elephant.rods import RodSystem
+from trunklab.datagen.elephant.hydrostatics import bulk_tangent, pressure_forces
+from trunklab.datagen.elephant.rods import RodSystem
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -3,7 +3,7 @@
 Contract: :func:`static_equilibrium` solves F_rods(x) + m g = 0 on the free nodes for
 constant active tensions by Newton's method with the exact tangent stiffness and load
 stepping (gravity and active tensions ramped together), and raises if it fails to converge;
-its forces and tangent are the compiled ones of :mod:`datagen.elephant.static_kernel`
+its forces and tangent are the compiled ones of :mod:`trunklab.datagen.elephant.static_kernel`
 (bit-identical to the readable ones in ``rods.py``).
 :func:`natural_frequencies_hz` linearises about a configuration (material plus geometric
 stiffness) and solves K phi = omega^2 M phi on the free DOFs.
@@ -16,8 +16,13 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 
-from datagen.elephant.rods import RodSystem, tangent_stiffness
-from datagen.elephant.static_kernel import rod_forces, rod_tangent
+from trunklab.datagen.elephant.rods import RodSystem, tangent_stiffness
+from trunklab.datagen.elephant.static_kernel import rod_forces, rod_tangent
+
+
+class EquilibriumNotReached(RuntimeError):
+    """Newton's iteration found no static equilibrium for these loads (a trunk too soft for
+    its tone, or a posture the truss cannot hold)."""
 
 
 def _residual(system: RodSystem, x, active, load):
@@ -81,7 +86,7 @@ def static_equilibrium(system: RodSystem, active_tension_N: np.ndarray | None = 
                 alpha *= 0.5
             x = trial
         else:
-            raise RuntimeError(f"static equilibrium did not converge (residual {norm:.3g} N)")
+            raise EquilibriumNotReached(f"static equilibrium did not converge (residual {norm:.3g} N)")
     return x
 
 

@@ -3,7 +3,7 @@
 Contract: :func:`synergy_programme` maps a :class:`Synergy` (muscle stresses in kPa, shape
 numbers on the arc fraction x = s / length in [0, 1]) and a duration to per-segment control
 samples ``(n_ctrl, 9, 3) = (dF_L, F_mL, F_R)`` in newtons at CONTROL_HZ. It is the force
-model both of the synthetic reaching trials (:mod:`datagen.elephant.synthetic`, which draws
+model both of the synthetic reaching trials (:mod:`trunklab.datagen.elephant.synthetic`, which draws
 the numbers at random) and of the elephant diagnosis (which fits them per trial, because
 forces are never measured).
 
@@ -30,9 +30,9 @@ from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
-from datagen.elephant.dynamics import CONTROL_HZ
-from datagen.elephant.reaching import minimum_jerk
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ
+from trunklab.datagen.elephant.reaching import minimum_jerk
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 KPA = 1.0e3
 

@@ -1,14 +1,14 @@
 """Seeded synthetic reaching trials, driven by smooth force programmes through the rod model.
 
-Contract: :func:`generate_reaching_trials` returns (DataFrame in the DESIGN.md elephant
+Contract: :func:`generate_reaching_trials` returns (DataFrame in the docs/diagnosis.md elephant
 schema ``trial, movement_class, t_s, section, x_m, y_m, z_m`` with section 1..10 base to
 tip, and a :class:`TrialTruth` with the applied per-segment forces and the full 50-node
 motion). The same seed gives the same data. ``movement_class`` is computed from the
-backbone with the paper's thresholds (:func:`datagen.elephant.kinematics.movement_class`),
+backbone with the paper's thresholds (:func:`trunklab.datagen.elephant.kinematics.movement_class`),
 not copied from the intended class, so a trial meant as BE that elongates less than
 0.02 m is labelled what it is.
 
-Force programmes (the nine-number reaching synergy of :mod:`datagen.elephant.synergy`,
+Force programmes (the nine-number reaching synergy of :mod:`trunklab.datagen.elephant.synergy`,
 drawn at random here by :func:`draw_synergy`). Forces are set as stresses times the rest area of the rods that carry
 them (longitudinal rod area for dF_L and F_mL, radial rod area for F_R), so distal segments
 get proportionally smaller forces. Each trial starts at rest (static equilibrium) under a
@@ -30,7 +30,7 @@ segment and differential longitudinal force curve it.
 
 Noise: optional i.i.d. Gaussian noise of ``noise_m`` (m, per coordinate) on the recorded
 centres; with ``dorsal_markers=True`` the centres are instead reconstructed by fitting
-ellipses to noisy dorsal markers (:mod:`datagen.elephant.markers`), as in the paper.
+ellipses to noisy dorsal markers (:mod:`trunklab.datagen.elephant.markers`), as in the paper.
 """
 
 from __future__ import annotations
@@ -40,12 +40,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
-from datagen.elephant.kinematics import movement_class
-from datagen.elephant.synergy import Synergy, synergy_programme
-from datagen.elephant.synergy import muscle_areas_m2  # noqa: F401  (kept importable from here)
-from datagen.elephant.trunk import ElephantTrunk
-from datagen.errors import InputError
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
+from trunklab.datagen.elephant.kinematics import movement_class
+from trunklab.datagen.elephant.synergy import Synergy, synergy_programme
+from trunklab.datagen.elephant.synergy import muscle_areas_m2  # noqa: F401  (kept importable from here)
+from trunklab.datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.errors import InputError
 
 SCHEMA_COLUMNS = ("trial", "movement_class", "t_s", "section", "x_m", "y_m", "z_m")
 KPA = 1.0e3
@@ -117,7 +117,7 @@ def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, eff
         pos = traj.positions_m[k, :n_t]
         centres = pos[:, ::5, :].copy()
         if dorsal_markers:
-            from datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
+            from trunklab.datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
 
             markers = synthesise_dorsal_markers(pos, trunk, noise_m=noise_m, rng=rng)
             centres = reconstruct_centres(markers)

@@ -9,7 +9,7 @@ masses, and :meth:`rod_tensions`, which maps the paper's per-segment force varia
 Young's modulus may be one number (the paper's apparent 1e6 Pa), a (proximal, middle,
 distal) triple applied to rods whose midpoint lies in the first, second or last third of
 the arc length (the paper's Table S1 regions, three segments each), or a callable of arc
-length in metres. Effects (``datagen.effects.elephant``) multiply the modulus rod by rod and
+length in metres. Effects (``trunklab.datagen.effects.elephant``) multiply the modulus rod by rod and
 add retardation time or a hydrostatic bulk modulus; strength 0 leaves every array
 bit-for-bit unchanged.
 
@@ -33,10 +33,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from datagen.elephant.geometry import FAMILIES, Topology, TrunkGeometry, build_topology
-from datagen.elephant.hydrostatics import build_segment_volumes
-from datagen.elephant.rods import RodSystem
-from datagen.errors import InputError
+from trunklab.datagen.elephant.geometry import FAMILIES, Topology, TrunkGeometry, build_topology
+from trunklab.datagen.elephant.hydrostatics import build_segment_volumes
+from trunklab.datagen.elephant.rods import RodSystem
+from trunklab.datagen.errors import InputError
 
 GRAVITY_M_S2 = 9.81
 APPARENT_YOUNGS_MODULUS_PA = 1.0e6  # seed 001, after Wilson et al.'s apparent trunk stiffness
@@ -191,7 +191,7 @@ class ElephantTrunk:
 
     @cached_property
     def rod_system(self) -> RodSystem:
-        """The truss as plain arrays for the solvers in :mod:`datagen.elephant.rods`."""
+        """The truss as plain arrays for the solvers in :mod:`trunklab.datagen.elephant.rods`."""
         t = self.topology
         fixed = np.zeros(self.n_nodes, dtype=bool)
         fixed[t.fixed_nodes] = True

@@ -1,10 +1,10 @@
 """The human trunk: a calibrated 3D beam finite-element model loaded at T8 (seed 000)."""
 
-from datagen.human.anthropometry import SUBJECTS, Anthropometry
-from datagen.human.excitation import half_sine_force, step_force
-from datagen.human.identification import ResponseFeatures, identify_response
-from datagen.human.model import HumanResponse, HumanTrunk
-from datagen.human.parameters import TrunkParameters
+from trunklab.datagen.human.anthropometry import SUBJECTS, Anthropometry
+from trunklab.datagen.human.excitation import half_sine_force, step_force
+from trunklab.datagen.human.identification import ResponseFeatures, identify_response
+from trunklab.datagen.human.model import HumanResponse, HumanTrunk
+from trunklab.datagen.human.parameters import TrunkParameters
 
 
 def calibrated_parameters(subject: str, mode: str = "per_subject", force_max_N: float | None = None) -> TrunkParameters:
@@ -12,7 +12,7 @@ def calibrated_parameters(subject: str, mode: str = "per_subject", force_max_N: 
 
     ``mode="per_load_case"`` needs ``force_max_N`` (90, 100 or 120).
     """
-    from datagen.human.calibration import calibrated_parameters as _calibrated
+    from trunklab.datagen.human.calibration import calibrated_parameters as _calibrated
 
     return _calibrated(subject, mode, force_max_N)
 

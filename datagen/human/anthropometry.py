@@ -2,7 +2,7 @@
 
 Contract: :class:`Anthropometry` stores age, body mass, height and sex in SI-friendly units
 (year, kg, cm as printed by the paper) and :meth:`Anthropometry.validate` raises
-:class:`~datagen.errors.InputError` naming the field when a value is physically impossible.
+:class:`~trunklab.datagen.errors.InputError` naming the field when a value is physically impossible.
 ``SUBJECTS`` holds P1 and P2 of Table 1 of seed 000 ("Extended Study of Human Trunk Model
 Including Inter-Individual Variability").
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 # de Leva (1996), "Adjustments to Zatsiorsky-Seluyanov's segment inertia parameters":
 # segment masses as fractions of body mass, (male, female).

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.human.calibration_cache import _model_fingerprint
+from trunklab.datagen.human.calibration_cache import _model_fingerprint
 
 
 def _path(sex: str) -> Path:

@@ -5,16 +5,16 @@ Contract:
 - :func:`fit_parameters` fits (stiffness scale, mass scale, damping ratio) of one subject to
   one or more rows with ``scipy.optimize.least_squares`` on the relative errors of d0, ω_n and
   ε, the quantities the experiment identifies; simulated features come from the same
-  :func:`~datagen.human.identification.identify_response` as the measured ones. The search
-  uses the Ritz modes of ``datagen.human.reduced``; the reported simulated values are then
-  recomputed with the exact model (:class:`~datagen.human.model.HumanTrunk`).
+  :func:`~trunklab.datagen.human.identification.identify_response` as the measured ones. The search
+  uses the Ritz modes of ``trunklab.datagen.human.reduced``; the reported simulated values are then
+  recomputed with the exact model (:class:`~trunklab.datagen.human.model.HumanTrunk`).
 - :func:`calibrate_table` runs mode (a), one fit per consistent row (as the paper did), and
   mode (b), one fit per subject over its consistent rows, and returns the report that
-  ``trunklab calibrate human`` writes. Inconsistent rows (``datagen.human.table``) are not
+  ``trunklab calibrate human`` writes. Inconsistent rows (``trunklab.datagen.human.table``) are not
   fitted in mode (a), do not enter mode (b)'s fit, and are left out of the max-error figures,
   but every row is reported with its flags and with what the model predicts for it.
 - :func:`calibrated_parameters` is the cached per-subject (or per-load-case) result for the
-  shipped Table 2: cached in the process and on disk (``datagen.human.calibration_cache``),
+  shipped Table 2: cached in the process and on disk (``trunklab.datagen.human.calibration_cache``),
   keyed by the model's source and the table, so separate processes calibrate once.
 """
 
@@ -26,17 +26,17 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import least_squares
 
-from datagen.errors import InputError
-from datagen.human import calibration_cache
-from datagen.human.anthropometry import SUBJECTS, Anthropometry, subject_anthropometry
-from datagen.human.excitation import DEFAULT_RISE_TIME_S, step_force
-from datagen.human.identification import ResponseFeatures, identify_response
-from datagen.human.model import HumanTrunk
-from datagen.human.newmark import modal_newmark_filter
-from datagen.human.parameters import TrunkParameters
-from datagen.human.reduced import ritz_modes
-from datagen.human.structure import dominant_mode, modal_damping_ratios, rayleigh_damping
-from datagen.human.table import CONSISTENCY_TOLERANCE, SHIPPED_TABLE2, check_row, load_table, mass_notes
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human import calibration_cache
+from trunklab.datagen.human.anthropometry import SUBJECTS, Anthropometry, subject_anthropometry
+from trunklab.datagen.human.excitation import DEFAULT_RISE_TIME_S, step_force
+from trunklab.datagen.human.identification import ResponseFeatures, identify_response
+from trunklab.datagen.human.model import HumanTrunk
+from trunklab.datagen.human.newmark import modal_newmark_filter
+from trunklab.datagen.human.parameters import TrunkParameters
+from trunklab.datagen.human.reduced import ritz_modes
+from trunklab.datagen.human.structure import dominant_mode, modal_damping_ratios, rayleigh_damping
+from trunklab.datagen.human.table import CONSISTENCY_TOLERANCE, SHIPPED_TABLE2, check_row, load_table, mass_notes
 
 N_MODES = 20
 DURATION_S = 2.0
@@ -148,10 +148,10 @@ def calibrate_table(path=SHIPPED_TABLE2, rise_time_s=DEFAULT_RISE_TIME_S, progre
     unknown = sorted({r["subject"] for r in rows} - set(SUBJECTS))
     if unknown:
         raise InputError(f"table: column 'subject' has unknown subject {unknown[0]!r}; known: {', '.join(SUBJECTS)}")
-    from tqdm import tqdm
+    from trunklab.datagen.progress import progress_bar
 
     per_load_case, per_subject, subject_params = [], [], {}
-    for subject in tqdm(sorted({r["subject"] for r in rows}), desc="calibrate", disable=not progress):
+    for subject in progress_bar(sorted({r["subject"] for r in rows}), desc="calibrate", enabled=progress):
         anthropometry = subject_anthropometry(subject)
         mine = [r for r in rows if r["subject"] == subject]
         consistent = [r for r in mine if not check_row(r)]

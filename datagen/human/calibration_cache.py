@@ -22,7 +22,7 @@ from dataclasses import asdict
 from functools import lru_cache
 from pathlib import Path
 
-from datagen.human.parameters import TrunkParameters
+from trunklab.datagen.human.parameters import TrunkParameters
 
 _HUMAN_PACKAGE = Path(__file__).resolve().parent
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import lfilter
 
-from datagen.human.newmark import bilinear_mode_filter, modal_newmark_filter
+from trunklab.datagen.human.newmark import bilinear_mode_filter, modal_newmark_filter
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 DEFAULT_FS_HZ = 2000.0
 # The seed paper gives no rise time for its step perturbation; 10 ms is typical of a

@@ -22,7 +22,7 @@ divided by the height scale h, rotations unchanged (u = D ũ, D = diag(h on tran
 Nothing is approximated: the family reproduces ``trunk_structure`` to round-off (tested).
 Why: a sampled population changes height and mass with every subject; with the family no
 structure is rebuilt, and a reduced basis can project every term once
-(``datagen.human.population_basis``).
+(``trunklab.datagen.human.population_basis``).
 """
 
 from __future__ import annotations
@@ -33,13 +33,13 @@ from functools import lru_cache
 import numpy as np
 import scipy.sparse as sp
 
-from datagen.human.anthropometry import REFERENCE_HEIGHT_M, Anthropometry
-from datagen.human.beam import DOF_PER_NODE, element_dofs, element_rotation, local_stiffness, to_global
-from datagen.human.geometry import MUSCLE_GROUPS
-from datagen.human.structure import trunk_structure
-from datagen.human.tissues import element_sections
+from trunklab.datagen.human.anthropometry import REFERENCE_HEIGHT_M, Anthropometry
+from trunklab.datagen.human.beam import DOF_PER_NODE, element_dofs, element_rotation, local_stiffness, to_global
+from trunklab.datagen.human.geometry import MUSCLE_GROUPS
+from trunklab.datagen.human.structure import trunk_structure
+from trunklab.datagen.human.tissues import element_sections
 
-REFERENCE_MASS_KG = 73.0  # the muscle areas' reference body mass (datagen.human.tissues)
+REFERENCE_MASS_KG = 73.0  # the muscle areas' reference body mass (trunklab.datagen.human.tissues)
 TERMS = ("rigid_axial", "rigid_bending", "disc", "neck_axial", "neck_bending", "muscle_axial",
          "muscle_bending")
 

@@ -1,4 +1,4 @@
-"""Topology figure of the trunk model: ``python -m datagen.human.figure [OUT.png]``.
+"""Topology figure of the trunk model: ``python -m trunklab.datagen.human.figure [OUT.png]``.
 
 Contract: :func:`topology_figure` draws the subject's nodes and 335 elements, coloured by
 element group (muscles by named group), in a 3D view and in the sagittal plane together with
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.human.geometry import MUSCLE_GROUPS, SKELETAL_GROUPS
+from trunklab.datagen.human.geometry import MUSCLE_GROUPS, SKELETAL_GROUPS
 
 DEFAULT_OUT = Path(__file__).resolve().parents[2] / "docs" / "img" / "human_trunk_topology.png"
 
@@ -24,7 +24,7 @@ def topology_figure(out=DEFAULT_OUT, subject: str = "P1", deformation_gain: floa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from datagen.human import SUBJECTS, HumanTrunk, calibrated_parameters, step_force
+    from trunklab.datagen.human import SUBJECTS, HumanTrunk, calibrated_parameters, step_force
 
     trunk = HumanTrunk(SUBJECTS[subject], calibrated_parameters(subject))
     xyz, elements, groups = trunk.node_positions_m, trunk.elements, np.array(trunk.element_group)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.human.anthropometry import Anthropometry
+from trunklab.datagen.human.anthropometry import Anthropometry
 
 VERTEBRAE = tuple(f"T{i}" for i in range(1, 13)) + tuple(f"L{i}" for i in range(1, 6)) + ("S1",)
 # Centre-to-centre spacing of consecutive vertebral bodies from T1–T2 down to L5–S1 (m):

@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 # An extremum counts if its amplitude about the final level is this many times the noise
 # level estimated from the tail, and at least this fraction of the first swing.

@@ -8,16 +8,16 @@ field.
 
 from __future__ import annotations
 
-from datagen.errors import InputError
-from datagen.human.anthropometry import Anthropometry, subject_anthropometry
-from datagen.human.model import HumanTrunk
-from datagen.human.parameters import TrunkParameters
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human.anthropometry import Anthropometry, subject_anthropometry
+from trunklab.datagen.human.model import HumanTrunk
+from trunklab.datagen.human.parameters import TrunkParameters
 
 
 def model_info(subject=None, age_y=None, mass_kg=None, height_cm=None, sex="male") -> dict:
     if subject is not None:
         anthropometry = subject_anthropometry(subject)
-        from datagen.human.calibration import calibrated_parameters
+        from trunklab.datagen.human.calibration import calibrated_parameters
 
         params = calibrated_parameters(subject, "per_subject")
     else:

@@ -20,8 +20,8 @@ import re
 
 import numpy as np
 
-from datagen.human.anthropometry import Anthropometry
-from datagen.human.geometry import TrunkTopology
+from trunklab.datagen.human.anthropometry import Anthropometry
+from trunklab.datagen.human.geometry import TrunkTopology
 
 # The radius of gyration of each node's rotary inertia: a small, vertebra-sized value that
 # keeps the mass matrix positive definite without changing the low modes.

@@ -3,11 +3,11 @@
 Contract: ``HumanTrunk(anthropometry, params, effects, n_modes, modal_solver=None)`` stores
 its arguments; the structure and modes are built (and cached per anthropometry and stiffness
 scale) on first use, the modes by the exact sparse eigen-solve unless a ``modal_solver``
-(e.g. ``datagen.human.population_basis.ReducedBasisModes``) is given. :meth:`HumanTrunk.simulate` takes a force history at T8, directed anteriorly, of shape
+(e.g. ``trunklab.datagen.human.population_basis.ReducedBasisModes``) is given. :meth:`HumanTrunk.simulate` takes a force history at T8, directed anteriorly, of shape
 (n_t,) or (B, n_t), and returns a :class:`HumanResponse` with T8's anterior displacement (m)
 of the same shape and, on request, every node's translation. With no active effect it runs
 linear modal Newmark exactly, as an FFT convolution with the modes' cached discrete impulse
-responses (``datagen.human.convolution``); with effects, the batched nonlinear modal Newmark.
+responses (``trunklab.datagen.human.convolution``); with effects, the batched nonlinear modal Newmark.
 Either way T8 also gets the quasi-static share of the truncated modes (static correction).
 """
 
@@ -19,14 +19,14 @@ from functools import cached_property
 
 import numpy as np
 
-from datagen.effects.base import Effect
-from datagen.errors import InputError
-from datagen.human.anthropometry import Anthropometry
-from datagen.human.beam import DOF_PER_NODE
-from datagen.human.convolution import ModalKernels, convolve_modes, modal_kernels
-from datagen.human.nonlinear import modal_newmark_t8_nonlinear
-from datagen.human.parameters import TrunkParameters
-from datagen.human.structure import (
+from trunklab.datagen.effects.base import Effect
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human.anthropometry import Anthropometry
+from trunklab.datagen.human.beam import DOF_PER_NODE
+from trunklab.datagen.human.convolution import ModalKernels, convolve_modes, modal_kernels
+from trunklab.datagen.human.nonlinear import modal_newmark_t8_nonlinear
+from trunklab.datagen.human.parameters import TrunkParameters
+from trunklab.datagen.human.structure import (
     Modes, dominant_mode, modal_damping_ratios, rayleigh_damping, trunk_modes, trunk_structure,
 )
 
@@ -157,7 +157,7 @@ class HumanTrunk:
         phi_t8 = modes.shapes[self.t8_dof]
         active = [e for e in self.effects if not e.is_null]
         if active:
-            from datagen.effects.human import HumanEffectContext
+            from trunklab.datagen.effects.human import HumanEffectContext
 
             context = HumanEffectContext(modes.static_t8_stiffness_N_per_m)
 

@@ -4,7 +4,7 @@ Contract: :class:`TrunkParameters` is a frozen dataclass of dimensionless scales
 damping ratio. ``stiffness_scale`` multiplies the stiffness of the soft tissues (muscle
 elements, intervertebral discs, cervical column); bone and cartilage stay nominal.
 ``mass_scale`` multiplies every lumped mass and rotary inertia. ``damping_ratio`` is the
-viscous damping ratio of the dominant T8 mode (Rayleigh damping, see ``datagen.human.damping``).
+viscous damping ratio of the dominant T8 mode (Rayleigh damping, see ``trunklab.datagen.human.damping``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,9 @@
 """A reduced basis for the modes of a whole population: any height, mass and stiffness scale.
 
 Contract: :func:`population_basis` (cached per sex in memory and on disk,
-``datagen.human.basis_cache``; about 4 CPU-s to build) builds
+``trunklab.datagen.human.basis_cache``; about 4 CPU-s to build) builds
 two mass-orthonormal bases in the homothetic coordinates of
-``datagen.human.family`` and projects every term of the family on them once:
+``trunklab.datagen.human.family`` and projects every term of the family on them once:
 
 - a *modal* basis: the POD of the exact lowest modes (``trunk_modes``) and static T8
   deflections at a grid of (height, BMI, stiffness scale) spanning :data:`BOX`;
@@ -11,7 +11,7 @@ two mass-orthonormal bases in the homothetic coordinates of
   which gives the T8 static flexibility, and so the truncated modes' quasi-static share, to
   about 1e-7 relative.
 
-:func:`reduced_modes` then returns :class:`~datagen.human.structure.Modes` for one subject
+:func:`reduced_modes` then returns :class:`~trunklab.datagen.human.structure.Modes` for one subject
 from two small dense problems (a projected eigen-solve of ``MODAL_BASIS_SIZE`` and a
 ``STATIC_BASIS_SIZE`` solve, about 3 ms) instead of a sparse shift-invert Lanczos run (about
 30 ms), or ``None`` for a subject outside :data:`BOX`, where the basis is not validated.
@@ -36,10 +36,10 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
-from datagen.human import basis_cache
-from datagen.human.anthropometry import REFERENCE_HEIGHT_M, Anthropometry
-from datagen.human.family import AnthropometricFamily, anthropometric_family
-from datagen.human.structure import Modes, trunk_modes
+from trunklab.datagen.human import basis_cache
+from trunklab.datagen.human.anthropometry import REFERENCE_HEIGHT_M, Anthropometry
+from trunklab.datagen.human.family import AnthropometricFamily, anthropometric_family
+from trunklab.datagen.human.structure import Modes, trunk_modes
 
 # The grid the modal snapshots are taken on: height (cm), BMI (kg/m²), stiffness scale. Its
 # extremes are the box the basis is used in (tested at the box's corners).

@@ -18,8 +18,8 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg as sla
 
-from datagen.human.anthropometry import Anthropometry
-from datagen.human.structure import Modes, trunk_modes, trunk_structure
+from trunklab.datagen.human.anthropometry import Anthropometry
+from trunklab.datagen.human.structure import Modes, trunk_modes, trunk_structure
 
 GRID_SCALES = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0)
 MODES_PER_SCALE = 20

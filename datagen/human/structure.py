@@ -24,11 +24,11 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from datagen.human.anthropometry import Anthropometry
-from datagen.human.beam import DOF_PER_NODE, assemble, element_rotation, local_stiffness, to_global
-from datagen.human.geometry import TrunkTopology, build_topology
-from datagen.human.mass import NODE_RADIUS_OF_GYRATION_M, lumped_masses
-from datagen.human.tissues import element_sections, soft_mask
+from trunklab.datagen.human.anthropometry import Anthropometry
+from trunklab.datagen.human.beam import DOF_PER_NODE, assemble, element_rotation, local_stiffness, to_global
+from trunklab.datagen.human.geometry import TrunkTopology, build_topology
+from trunklab.datagen.human.mass import NODE_RADIUS_OF_GYRATION_M, lumped_masses
+from trunklab.datagen.human.tissues import element_sections, soft_mask
 
 ANTERIOR = 1  # uy: the y axis points from the spine towards the sternum
 RAYLEIGH_SECOND_ANCHOR = 5.0

@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
+from trunklab.datasets import EXPERIMENTAL_DIR
 
 TABLE2_COLUMNS = ("subject", "force_max_N", "overshoot_d0_mm", "K_N_per_m", "M_kg", "wn_Hz",
                   "wd_Hz", "damping_ratio")
@@ -28,7 +29,7 @@ TABLE2_COLUMNS = ("subject", "force_max_N", "overshoot_d0_mm", "K_N_per_m", "M_k
 # blamed on rounding. The paper itself calls agreement within 3% on frequency good.
 CONSISTENCY_TOLERANCE = 0.03
 
-SHIPPED_TABLE2 = Path(__file__).resolve().parents[2] / "datasets" / "experimental" / "human_trunk_table2.csv"
+SHIPPED_TABLE2 = EXPERIMENTAL_DIR / "human_trunk_table2.csv"
 
 
 def load_table(path) -> pd.DataFrame:

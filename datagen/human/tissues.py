@@ -1,6 +1,6 @@
 """Nominal tissue properties of every element group, and which groups calibration scales.
 
-Contract: :func:`element_sections` returns :class:`~datagen.human.beam.BeamSections` for a
+Contract: :func:`element_sections` returns :class:`~trunklab.datagen.human.beam.BeamSections` for a
 topology, and :data:`SOFT_GROUPS` names the groups whose stiffness the calibration's global
 ``stiffness_scale`` multiplies (muscle, discs, cervical column). Values are SI.
 
@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.human.anthropometry import Anthropometry
-from datagen.human.beam import BeamSections, circular_sections
-from datagen.human.geometry import MUSCLE_GROUPS, TrunkTopology
+from trunklab.datagen.human.anthropometry import Anthropometry
+from trunklab.datagen.human.beam import BeamSections, circular_sections
+from trunklab.datagen.human.geometry import MUSCLE_GROUPS, TrunkTopology
 
 BONE_MODULUS_PA = 1.0e10
 CARTILAGE_MODULUS_PA = 2.0e7

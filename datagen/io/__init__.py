@@ -1,8 +1,8 @@
 """Parquet databases: schema and metadata, atomic shards, dataset card, streaming readers."""
 
-from datagen.io.card import compute_stats, write_card
-from datagen.io.dataset import DatasetInfo, content_sha256, iter_batches, open_dataset, read_table
-from datagen.io.schema import SCHEMA_VERSION, TableLayout, decode_metadata, rows_to_table
+from trunklab.datagen.io.card import compute_stats, write_card
+from trunklab.datagen.io.dataset import DatasetInfo, content_sha256, iter_batches, open_dataset, read_table
+from trunklab.datagen.io.schema import SCHEMA_VERSION, TableLayout, decode_metadata, rows_to_table
 
 __all__ = [
     "SCHEMA_VERSION",

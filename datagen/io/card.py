@@ -1,6 +1,6 @@
 """The dataset card: ``README.md`` and ``stats.json`` beside the data.
 
-``stats.json`` holds ``content_sha256`` (see :func:`datagen.io.dataset.content_sha256`),
+``stats.json`` holds ``content_sha256`` (see :func:`trunklab.datagen.io.dataset.content_sha256`),
 ``n_rows``, ``n_ok``, ``n_failed`` (every status other than ``ok``), the count per status,
 and per-column statistics of finite values (count, min, max, mean, std; for list columns
 over all elements). Statistics are accumulated shard by shard, so a card never needs the
@@ -17,8 +17,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from datagen.io.dataset import open_dataset, table_digest
-from datagen.io.shards import write_atomic_bytes
+from trunklab.datagen.io.dataset import open_dataset, table_digest
+from trunklab.datagen.io.shards import write_atomic_bytes
 
 
 class _RunningStats:

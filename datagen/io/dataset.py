@@ -16,9 +16,9 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from datagen.errors import InputError
-from datagen.io.schema import decode_metadata
-from datagen.io.shards import DATA_DIR, shard_files
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io.schema import decode_metadata
+from trunklab.datagen.io.shards import DATA_DIR, shard_files
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Loader for elephant trunk backbone trajectories (DESIGN.md schema, one row per sample).
+"""Loader for elephant trunk backbone trajectories (docs/diagnosis.md schema, one row per sample).
 
 Rows are ``trial, movement_class, t_s, section, x_m, y_m, z_m``; ``section`` runs 1-10 from
 base to tip and gives the centre of each cross-section. ``load_elephant_backbone`` returns
@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from datagen.errors import InputError
-from datagen.measurements.schemas import ELEPHANT_BACKBONE, N_BACKBONE_SECTIONS
-from datagen.measurements.tables import (
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.schemas import ELEPHANT_BACKBONE, N_BACKBONE_SECTIONS
+from trunklab.datagen.measurements.tables import (
     check_table,
     check_time_increasing,
     check_uniform_sampling,

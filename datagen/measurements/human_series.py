@@ -1,4 +1,4 @@
-"""Loader for human trunk step-response time series (DESIGN.md schema, one row per sample).
+"""Loader for human trunk step-response time series (docs/diagnosis.md schema, one row per sample).
 
 ``load_human_series(path)`` validates the file and returns a :class:`HumanSeries`: one
 :class:`HumanTrial` per ``(subject, trial)`` with SI arrays (displacement in metres). The
@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from datagen.errors import InputError
-from datagen.measurements.schemas import HUMAN_SERIES
-from datagen.measurements.tables import (
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.schemas import HUMAN_SERIES
+from trunklab.datagen.measurements.tables import (
     check_table,
     check_time_increasing,
     check_uniform_sampling,

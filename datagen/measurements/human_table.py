@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from datagen.errors import InputError
-from datagen.measurements.schemas import HUMAN_TABLE
-from datagen.measurements.tables import check_table, read_table
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.schemas import HUMAN_TABLE
+from trunklab.datagen.measurements.tables import check_table, read_table
 
 KIND = HUMAN_TABLE.kind
 

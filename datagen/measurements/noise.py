@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 A schema is data: the required column names (units in the names), which of them are
 numeric, and which columns group the rows into trials. Loaders check a table against its
 schema and turn it into SI arrays; nothing else in the kit reads measurement files.
-Unknown extra columns are allowed and ignored (DESIGN.md, "Measurement files").
+Unknown extra columns are allowed and ignored (docs/diagnosis.md, "Measurement files").
 """
 
 from __future__ import annotations
@@ -53,5 +53,5 @@ ELEPHANT_BACKBONE = TableSchema(
     time_column="t_s",
 )
 
-# Sections of the backbone file run 1..10 from base to tip (DESIGN.md).
+# Sections of the backbone file run 1..10 from base to tip (docs/diagnosis.md).
 N_BACKBONE_SECTIONS = 10

@@ -1,7 +1,7 @@
 """Synthetic elephant backbone measurements with a hidden effect and marker noise.
 
 Reaching trials come from the elephant model's own generator
-(:func:`datagen.elephant.synthetic.generate_reaching_trials`: smooth force programmes of B
+(:func:`trunklab.datagen.elephant.synthetic.generate_reaching_trials`: smooth force programmes of B
 and BE reaches through the rod model, one in three a pure bend), run on a trunk carrying
 the hidden effect. The recorded section centres get i.i.d. Gaussian marker noise of
 ``noise.marker_sd_m`` per coordinate (3 mm by default, see :mod:`noise`). The truth
@@ -12,15 +12,15 @@ from __future__ import annotations
 
 import pandas as pd
 
-from datagen.effects import Effect
-from datagen.measurements.noise import NoiseModel
-from datagen.measurements.schemas import ELEPHANT_BACKBONE
+from trunklab.datagen.effects import Effect
+from trunklab.datagen.measurements.noise import NoiseModel
+from trunklab.datagen.measurements.schemas import ELEPHANT_BACKBONE
 
 
 def synthesize_elephant(hidden: Effect | None, noise: NoiseModel, seed: int, n_trials: int = 8,
                         progress: bool = False, duration_range_s=(1.0, 3.0)) -> tuple[pd.DataFrame, dict]:
     """(backbone frame, truth); reach durations are drawn uniformly in ``duration_range_s``."""
-    from datagen.elephant.synthetic import generate_reaching_trials
+    from trunklab.datagen.elephant.synthetic import generate_reaching_trials
 
     frame, truth = generate_reaching_trials(
         n_trials, seed, noise_m=noise.marker_sd_m, effects=() if hidden is None else (hidden,),

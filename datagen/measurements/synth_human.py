@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from datagen.effects import Effect
-from datagen.measurements.noise import NoiseModel
+from trunklab.datagen.effects import Effect
+from trunklab.datagen.measurements.noise import NoiseModel
 
 
 @dataclass(frozen=True)
@@ -52,12 +52,12 @@ def synthesize_human(
     protocol: HumanProtocol = HumanProtocol(),
     params=None,
 ) -> tuple[pd.DataFrame, dict]:
-    """(measurement table in the DESIGN.md schema, truth dict).
+    """(measurement table in the docs/diagnosis.md schema, truth dict).
 
-    ``params``: the true :class:`~datagen.human.parameters.TrunkParameters`; by default the
+    ``params``: the true :class:`~trunklab.datagen.human.parameters.TrunkParameters`; by default the
     subject's calibration to Table 2.
     """
-    from datagen.human import SUBJECTS, HumanTrunk, calibrated_parameters
+    from trunklab.datagen.human import SUBJECTS, HumanTrunk, calibrated_parameters
 
     rng = np.random.default_rng(seed)
     anthropometry = SUBJECTS[subject]

@@ -13,9 +13,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from datagen.effects import Effect, parse_effect_spec
-from datagen.errors import InputError
-from datagen.measurements.noise import NoiseModel, parse_noise
+from trunklab.datagen.effects import Effect, parse_effect_spec
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.families import family
+from trunklab.datagen.measurements.noise import NoiseModel, parse_noise
 
 
 def truth_path(out: str | Path) -> Path:
@@ -28,18 +29,10 @@ def synthesize(model: str, hidden: str | Effect | None, noise: str | NoiseModel 
     out = Path(out)
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise InputError(f"--out {out.name}: expected a .csv or .parquet file name")
-    if model not in ("human", "elephant"):
-        raise InputError(f"model {model!r}: expected human or elephant")
+    model_family = family(model)
     effect = parse_effect_spec(hidden, model=model) if isinstance(hidden, str) else hidden
     noise_model = noise if isinstance(noise, NoiseModel) else parse_noise(noise)
-    if model == "human":
-        from datagen.measurements.synth_human import synthesize_human
-
-        frame, truth = synthesize_human(effect, noise_model, seed, **options)
-    else:
-        from datagen.measurements.synth_elephant import synthesize_elephant
-
-        frame, truth = synthesize_elephant(effect, noise_model, seed, **options)
+    frame, truth = model_family.resolve("synthesise")(effect, noise_model, seed, **options)
     _write_frame(frame, out)
     truth_file = truth_path(out)
     truth_file.write_text(json.dumps(truth, indent=2))

@@ -1,7 +1,7 @@
 """Reading a measurement table from CSV or Parquet and checking it against its schema.
 
 ``read_table(path)`` returns a pandas DataFrame; ``check_table(frame, schema)`` raises an
-:class:`~datagen.errors.InputError` with one line naming the field for missing columns,
+:class:`~trunklab.datagen.errors.InputError` with one line naming the field for missing columns,
 non-numeric or NaN values, and time that does not increase within a trial. These checks are
 shared by every loader; kind-specific checks (units, sampling) live in the loaders.
 """
@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from datagen.errors import InputError
-from datagen.measurements.schemas import TableSchema
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.schemas import TableSchema
 
 
 def read_table(path: str | Path) -> pd.DataFrame:

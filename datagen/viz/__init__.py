@@ -5,9 +5,9 @@ open ``rerun.RecordingStream`` (see ``recording.open_recording``); ``readback.re
 reads a written file back. Importing this package imports rerun.
 """
 
-from datagen.viz.diagnosis import log_diagnosis
-from datagen.viz.readback import read_rrd, scalar_values, summarize_rrd
-from datagen.viz.recording import close_recording, open_recording, viewer_unavailable_reason
+from trunklab.datagen.viz.diagnosis import log_diagnosis
+from trunklab.datagen.viz.readback import read_rrd, scalar_values, summarize_rrd
+from trunklab.datagen.viz.recording import close_recording, open_recording, viewer_unavailable_reason
 
 __all__ = [
     "close_recording",

@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from datagen.errors import InputError
-from datagen.viz.series import entity_name, log_scalar_series
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.series import entity_name, log_scalar_series
 
 _SERIES_COLORS = {"measured": [40, 40, 40], "before": [214, 39, 40], "after": [44, 160, 44]}
 
@@ -77,8 +77,8 @@ def log_diagnosis(
 ) -> Path | None:
     """Log one diagnosis (see the module docstring)."""
     if not isinstance(target, rr.RecordingStream):
-        from datagen.viz.blueprint import diagnosis_blueprint
-        from datagen.viz.recording import close_recording, open_recording
+        from trunklab.datagen.viz.blueprint import diagnosis_blueprint
+        from trunklab.datagen.viz.recording import close_recording, open_recording
 
         path = Path(target)
         stream, _ = open_recording("trunklab_diagnosis", path, blueprint=diagnosis_blueprint(model))

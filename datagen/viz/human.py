@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from datagen.errors import InputError
-from datagen.viz.colors import group_colors
-from datagen.viz.series import TIME_TIMELINE, entity_name, log_scalar_series
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.colors import group_colors
+from trunklab.datagen.viz.series import TIME_TIMELINE, entity_name, log_scalar_series
 
 ROOT = "human/trunk"
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 _ROW_ID = "rerun.controls.RowId"
 _TIMELINES = ("t", "sample_id", "epoch", "step", "log_time")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import rerun as rr
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 DEFAULT_VIEWER_PORT = 9876
 

@@ -13,7 +13,7 @@ import re
 import numpy as np
 import rerun as rr
 
-from datagen.errors import InputError
+from trunklab.datagen.errors import InputError
 
 TIME_TIMELINE = "t"
 

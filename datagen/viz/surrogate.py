@@ -19,8 +19,8 @@ from collections.abc import Sequence
 import numpy as np
 import rerun as rr
 
-from datagen.errors import InputError
-from datagen.viz.series import entity_name
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.series import entity_name
 
 EPOCH_TIMELINE = "epoch"
 

@@ -19,9 +19,9 @@ from collections.abc import Mapping
 import numpy as np
 import rerun as rr
 
-from datagen.errors import InputError
-from datagen.viz.colors import scalar_colors
-from datagen.viz.series import entity_name, log_indexed_series
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.colors import scalar_colors
+from trunklab.datagen.viz.series import entity_name, log_indexed_series
 
 SAMPLE_TIMELINE = "sample_id"
 

@@ -1,5 +1,5 @@
 """Surrogate specs (one file per surrogate) and the shared network."""
 
-from surrogates.models.base import SurrogateSpec, build_spec, surrogate_names
+from trunklab.surrogates.models.base import SurrogateSpec, build_spec, surrogate_names
 
 __all__ = ["SurrogateSpec", "build_spec", "surrogate_names"]

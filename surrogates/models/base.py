@@ -1,7 +1,7 @@
 """The surrogate family: a spec maps database columns to network inputs and outputs.
 
 A :class:`SurrogateSpec` says which columns go in, which come out and how each is encoded
-(:mod:`surrogates.features`). Each surrogate lives in its own file in this package and
+(:mod:`trunklab.surrogates.features`). Each surrogate lives in its own file in this package and
 registers a builder ``build(db) -> SurrogateSpec`` that resolves its columns against the
 database's declared roles, so optional columns (effect strengths, region moduli) are used
 when the sweep has them. A missing required column is an :class:`InputError` naming it.
@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-from datagen.errors import InputError
-from surrogates.database import Database
-from surrogates.features import Block
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.features import Block
 
 _BUILDERS: dict[str, tuple[str, Callable[[Database], "SurrogateSpec"]]] = {}
 
@@ -34,7 +34,7 @@ class SurrogateSpec:
     # Rows are used only where these columns are 0 (e.g. effect strengths for a calibrator
     # of the baseline model).
     zero_columns: tuple[str, ...] = ()
-    # Time-series outputs through a low-rank basis (:mod:`surrogates.basis`): at most this
+    # Time-series outputs through a low-rank basis (:mod:`trunklab.surrogates.basis`): at most this
     # many principal components per series (0: the network outputs every sample), as few as
     # reach ``series_tolerance`` relative L2 error on the training series.
     series_rank: int = 0
@@ -160,4 +160,4 @@ def series(db: Database, column: str, transform: str = "") -> Block:
 
 def _load() -> None:
     # The four surrogates register on import.
-    from surrogates.models import elephant_forward, elephant_inverse, human_forward, human_inverse  # noqa: F401
+    from trunklab.surrogates.models import elephant_forward, elephant_inverse, human_forward, human_inverse  # noqa: F401

@@ -5,14 +5,14 @@ longitudinal difference ΔF_L, the mean longitudinal force F_mL and the radial f
 value per segment) and the trunk's stiffness profile, reach duration and effect strengths
 (:func:`context_blocks`). Moduli are learned as logarithms. Outputs are the per-segment signed
 in-plane curvature (``curvature_signed_deg_per_m``, > 0 bending dorsally, see
-:func:`datagen.elephant.kinematics.segment_curvature_signed`) and length reached, and the tip
+:func:`trunklab.datagen.elephant.kinematics.segment_curvature_signed`) and length reached, and the tip
 trajectory.
 """
 
 from __future__ import annotations
 
-from surrogates.database import Database
-from surrogates.models.base import SurrogateSpec, register, require, scalar, series
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.models.base import SurrogateSpec, register, require, scalar, series
 
 FORCES = ("delta_force_longitudinal_N", "mean_force_longitudinal_N", "force_radial_N")
 SHAPE = ("curvature_signed_deg_per_m", "segment_length_m")

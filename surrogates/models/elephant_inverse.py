@@ -14,9 +14,9 @@ of seed 001's Eq. 2 made them alike. When the database records the final tip pos
 
 from __future__ import annotations
 
-from surrogates.database import Database
-from surrogates.models.base import SurrogateSpec, register, require, scalar
-from surrogates.models.elephant_forward import FORCES, SHAPE, context_blocks
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.models.base import SurrogateSpec, register, require, scalar
+from trunklab.surrogates.models.elephant_forward import FORCES, SHAPE, context_blocks
 
 TIP_TARGET = ("tip_final_x_m", "tip_final_z_m")
 

@@ -10,7 +10,7 @@ learned per newton of peak force (``per:force_max_N``), which makes the baseline
 independent of the force level and leaves the network only the nonlinear effects' share.
 The positive parameters are learned as logarithms so their loss is a relative error.
 
-The series goes through a low-rank basis (:mod:`surrogates.basis`): the responses of a
+The series goes through a low-rank basis (:mod:`trunklab.surrogates.basis`): the responses of a
 population are a smooth family (a few modes, damped), so eight or so principal components
 of the training responses span them to 0.5 % (a quarter of the 2 % target), the network
 predicts those coefficients, and one matmul makes the 4000 samples. With a compact network
@@ -20,9 +20,9 @@ the series out.
 
 from __future__ import annotations
 
-from datagen.errors import InputError
-from surrogates.database import Database
-from surrogates.models.base import SurrogateSpec, register, require, scalar, series
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.models.base import SurrogateSpec, register, require, scalar, series
 
 FORCE = "force_max_N"
 SERIES = "t8_displacement_mm"

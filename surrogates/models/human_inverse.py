@@ -12,9 +12,9 @@ functions of the inputs already, and Table 2 is not consistent about them (seed 
 
 from __future__ import annotations
 
-from datagen.errors import InputError
-from surrogates.database import Database
-from surrogates.models.base import SurrogateSpec, register, require, scalar
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates.database import Database
+from trunklab.surrogates.models.base import SurrogateSpec, register, require, scalar
 
 FORCE = "force_max_N"
 ANTHROPOMETRICS = ("age_y", "mass_kg", "height_cm")

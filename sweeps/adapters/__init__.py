@@ -1,19 +1,16 @@
-"""Model adapters, looked up by the definition's ``model`` key."""
+"""Model adapters, looked up by the definition's ``model`` key in the model families
+(:mod:`trunklab.datagen.families`)."""
 
 from __future__ import annotations
 
-import importlib
+from trunklab.datagen.families import family, family_names
+from trunklab.sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
 
-from sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
-
-_ADAPTERS = {"human": "sweeps.adapters.human:HumanAdapter",
-             "elephant": "sweeps.adapters.elephant:ElephantAdapter"}
-MODELS = tuple(_ADAPTERS)
+MODELS = family_names()
 
 
 def get_adapter(model: str) -> Adapter:
-    module_name, _, class_name = _ADAPTERS[model].partition(":")
-    return getattr(importlib.import_module(module_name), class_name)()
+    return family(model).resolve("sweep_adapter")()
 
 
 __all__ = ["MODELS", "Adapter", "ParameterSpec", "SimulationUnstable", "failed_row",

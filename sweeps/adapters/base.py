@@ -17,7 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from datagen.io.schema import STATUS_FAILED, STATUS_OK, STATUS_UNSTABLE, TableLayout
+from trunklab.datagen.io.schema import STATUS_FAILED, STATUS_OK, STATUS_UNSTABLE, TableLayout
 
 
 @dataclass(frozen=True)

@@ -1,19 +1,19 @@
 """Effect strengths as sweep inputs: ``effect_<name>`` columns for a model's effects.
 
-Every registered effect of the model (``datagen.effects``) can be swept as the parameter
+Every registered effect of the model (``trunklab.datagen.effects``) can be swept as the parameter
 ``effect_<name>`` within its physically allowed strength interval, or fixed in ``[effects]``.
 Only the effects a definition mentions become columns.
 """
 
 from __future__ import annotations
 
-from sweeps.adapters.base import ParameterSpec
+from trunklab.sweeps.adapters.base import ParameterSpec
 
 PREFIX = "effect_"
 
 
 def effect_specs(model: str) -> dict[str, ParameterSpec]:
-    from datagen.effects import effect_names, make_effect
+    from trunklab.datagen.effects import effect_names, make_effect
 
     specs = {}
     for name in effect_names(model):

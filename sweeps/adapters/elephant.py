@@ -1,6 +1,6 @@
-"""Sweep adapter of the elephant rod model (``datagen.elephant``, seed 001).
+"""Sweep adapter of the elephant rod model (``trunklab.datagen.elephant``, seed 001).
 
-Each sample is one commanded force programme (see :mod:`sweeps.adapters.elephant_programme`)
+Each sample is one commanded force programme (see :mod:`trunklab.sweeps.adapters.elephant_programme`)
 plus a stiffness and effect configuration; each condition is one stiffness case (the
 ``[[task.stiffness_cases]]`` tables, Table S1-style region moduli, or the sample's own base
 modulus and gradient). Rows whose trunks share a time step and bulk modulus are simulated in
@@ -9,7 +9,7 @@ do not depend on its batch); that is where the model is fast. A batch that raise
 trunk by trunk, then sample by sample, so that only the bad sample becomes a ``failed`` row.
 
 Time step: a trunk's own stable explicit step, never longer than the uniform 1e6 Pa trunk's
-(``datagen.elephant.dynamics.capped_time_step``, which says why; the diagnosis uses it too).
+(``trunklab.datagen.elephant.dynamics.capped_time_step``, which says why; the diagnosis uses it too).
 
 Per process, each trunk (moduli, gradient, effects) is built once with its time step and its
 rest equilibrium (:func:`_prepared`); :meth:`ElephantAdapter.warm` builds the sample-independent
@@ -23,11 +23,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from datagen.elephant.geometry import NODES_PER_SECTION
-from datagen.io.schema import TableLayout
-from sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
-from sweeps.adapters.effect_specs import PREFIX, effect_columns, effect_specs, effects_of
-from sweeps.adapters.elephant_programme import (
+from trunklab.datagen.elephant.geometry import NODES_PER_SECTION
+from trunklab.datagen.io.schema import TableLayout
+from trunklab.sweeps.adapters.base import Adapter, ParameterSpec, SimulationUnstable, failed_row, ok_row
+from trunklab.sweeps.adapters.effect_specs import PREFIX, effect_columns, effect_specs, effects_of
+from trunklab.sweeps.adapters.elephant_programme import (
     N_SEGMENTS, final_forces, force_programme, modulus_profile, segment_moduli,
 )
 
@@ -41,7 +41,7 @@ SHAPE_OUTPUTS = ("curvature_signed_deg_per_m", "curvature_deg_per_m", "segment_l
 # A segment shorter than half or longer than twice its rest length means a collapsed or torn
 # truss: the axial-rod model has left the regime it stands for, so the row is not ok.
 SEGMENT_STRETCH_LIMITS = (0.5, 2.0)
-N_NODES = 10 * NODES_PER_SECTION  # ten cross-sections (datagen.elephant.geometry)
+N_NODES = 10 * NODES_PER_SECTION  # ten cross-sections (trunklab.datagen.elephant.geometry)
 _E_MAX_PA = 1.0e9
 _PARAMETERS = (
     ParameterSpec("youngs_modulus_base_Pa", "Young's modulus at the base (Pa)", 0, _E_MAX_PA,
@@ -147,7 +147,7 @@ class ElephantAdapter(Adapter):
                            outputs=SCALAR_OUTPUTS if outputs["scalars"] else (), series=series)
 
     def configuration(self, definition):
-        from datagen.elephant.trunk import ElephantTrunk
+        from trunklab.datagen.elephant.trunk import ElephantTrunk
 
         trunk = ElephantTrunk()
         return {**super().configuration(definition), "n_nodes": trunk.n_nodes,
@@ -157,7 +157,7 @@ class ElephantAdapter(Adapter):
     def warm(self, definition) -> None:
         """Build the trunks that do not depend on the sample (a case with its own moduli and no
         gradient, every effect strength fixed), with their step and rest equilibrium."""
-        from sweeps.distributions import Fixed
+        from trunklab.sweeps.distributions import Fixed
 
         fixed = {PREFIX + n: s for n, s in definition.effects}
         fixed.update({n: d.value for n, d in definition.parameters if isinstance(d, Fixed)})
@@ -230,8 +230,8 @@ class ElephantAdapter(Adapter):
 
     def _simulate(self, definition, prepared: list, rows) -> list:
         """One ``simulate_batch`` call: row b on the trunk of ``prepared[b]`` (all of one step)."""
-        from datagen.elephant import kinematics
-        from datagen.elephant.dynamics import simulate_batch
+        from trunklab.datagen.elephant import kinematics
+        from trunklab.datagen.elephant.dynamics import simulate_batch
 
         task, outputs = definition.task, definition.outputs
         trunks = [p.trunk for p in prepared]
@@ -314,7 +314,7 @@ class _Prepared:
     rest segment lengths and its equilibria by first-control tensions."""
 
     def __init__(self, trunk):
-        from datagen.elephant import kinematics
+        from trunklab.datagen.elephant import kinematics
 
         self.trunk = trunk
         self.rest_segment_lengths_m = kinematics.segment_lengths(trunk.rest_positions_m[::NODES_PER_SECTION])
@@ -323,14 +323,14 @@ class _Prepared:
 
     def time_step(self, record_hz: float) -> float:
         if record_hz not in self._steps:
-            from datagen.elephant.dynamics import capped_time_step
+            from trunklab.datagen.elephant.dynamics import capped_time_step
 
             self._steps[record_hz] = capped_time_step(self.trunk, record_hz)
         return self._steps[record_hz]
 
     def equilibrium(self, tensions: np.ndarray) -> np.ndarray:
         """Static equilibrium under these rod tensions (the solve simulate_batch would do)."""
-        from datagen.elephant.statics import static_equilibrium
+        from trunklab.datagen.elephant.statics import static_equilibrium
 
         tensions = np.ascontiguousarray(tensions, dtype=float) + 0.0  # -0.0 -> 0.0: one key
         key = tensions.tobytes()
@@ -346,8 +346,8 @@ class _Prepared:
 def _prepared(regions: tuple, gradient: float, effects: tuple) -> _Prepared:
     """The trunk of these moduli and effects, built once per process (a continuous gradient
     makes a trunk per sample, hence the bound)."""
-    from datagen.effects import make_effect
-    from datagen.elephant.trunk import ElephantTrunk
+    from trunklab.datagen.effects import make_effect
+    from trunklab.datagen.elephant.trunk import ElephantTrunk
 
     profile = modulus_profile(regions, gradient)
     length = ElephantTrunk().length_m

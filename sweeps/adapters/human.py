@@ -1,4 +1,4 @@
-"""Sweep adapter of the human trunk beam-FE model (``datagen.human``, seed 000).
+"""Sweep adapter of the human trunk beam-FE model (``trunklab.datagen.human``, seed 000).
 
 Each sample is one person (anthropometrics, stiffness, mass, damping, effect strengths);
 each condition is one force level of ``[task] force_levels_N`` (or a single condition when
@@ -14,18 +14,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.errors import InputError
-from datagen.io.schema import STATUS_FAILED, STATUS_OK, STATUS_UNSTABLE, TableLayout
-from sweeps.adapters.base import Adapter, failed_row
-from sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
-from sweeps.adapters.human_inputs import HUMAN_PARAMETERS, NUMERIC_INPUTS, SPECS, SUBJECT_NAMES, resolve
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io.schema import STATUS_FAILED, STATUS_OK, STATUS_UNSTABLE, TableLayout
+from trunklab.sweeps.adapters.base import Adapter, failed_row
+from trunklab.sweeps.adapters.effect_specs import effect_columns, effect_specs, effects_of
+from trunklab.sweeps.adapters.human_inputs import HUMAN_PARAMETERS, NUMERIC_INPUTS, SPECS, SUBJECT_NAMES, resolve
 
 FEATURES = (("d0_m", "d0_mm", 1e3), ("K_N_per_m", "K_N_per_m", 1.0), ("M_kg", "M_kg", 1.0),
             ("wn_Hz", "wn_Hz", 1.0), ("wd_Hz", "wd_Hz", 1.0),
             ("damping_ratio", "damping_ratio_identified", 1.0))
 SERIES = ("t8_displacement_mm", "force_N")
 RUNAWAY_M = 1.0  # a T8 displacement of a metre is no longer a small-displacement response
-# "population_basis": the reduced-basis eigen-solve of datagen.human.population_basis (exact
+# "population_basis": the reduced-basis eigen-solve of trunklab.datagen.human.population_basis (exact
 # solve outside its box); "exact": the sparse shift-invert solve of every subject.
 MODAL_SOLVERS = ("population_basis", "exact")
 
@@ -119,7 +119,7 @@ class HumanAdapter(Adapter):
         return n_t * self._trunk(definition, self._base_row(definition)).n_nodes * 3
 
     def _base_row(self, definition) -> dict:
-        from sweeps.adapters.human_inputs import base_values
+        from trunklab.sweeps.adapters.human_inputs import base_values
 
         return base_values(definition.base, definition.base["subject"])
 
@@ -128,8 +128,8 @@ class HumanAdapter(Adapter):
 
     # -- running ---------------------------------------------------------------------------
     def _trunk(self, definition, row: dict):
-        from datagen.effects import make_effect
-        from datagen.human import Anthropometry, HumanTrunk, TrunkParameters
+        from trunklab.datagen.effects import make_effect
+        from trunklab.datagen.human import Anthropometry, HumanTrunk, TrunkParameters
 
         person = Anthropometry(row["age_y"], row["mass_kg"], row["height_cm"], definition.base["sex"])
         params = TrunkParameters(row["stiffness_scale"], row["mass_scale"], row["damping_ratio"])
@@ -141,7 +141,7 @@ class HumanAdapter(Adapter):
     def _modal_solver(definition):
         if definition.base.get("modal_solver", "population_basis") == "exact":
             return None
-        from datagen.human.population_basis import ReducedBasisModes
+        from trunklab.datagen.human.population_basis import ReducedBasisModes
 
         return ReducedBasisModes()
 
@@ -151,7 +151,7 @@ class HumanAdapter(Adapter):
             solver.warm(definition.base["sex"])
 
     def _force(self, task, force_max_N, rise_time_s):
-        from datagen.human import half_sine_force, step_force
+        from trunklab.datagen.human import half_sine_force, step_force
 
         n = self.n_samples_raw(task)
         if task["profile"] == "step":
@@ -172,7 +172,7 @@ class HumanAdapter(Adapter):
         return rows
 
     def _run_sample(self, definition, keyed: list[dict]) -> list[dict]:
-        from datagen.human import identify_response
+        from trunklab.datagen.human import identify_response
 
         task, outputs = definition.task, definition.outputs
         trunk = self._trunk(definition, keyed[0])

@@ -16,11 +16,11 @@ import math
 
 import numpy as np
 
-from datagen.errors import InputError
-from sweeps.adapters.base import ParameterSpec
+from trunklab.datagen.errors import InputError
+from trunklab.sweeps.adapters.base import ParameterSpec
 
 SUBJECT_NAMES = ("P1", "P2")
-DEFAULT_RISE_TIME_S = 0.010  # the model's default actuator rise (datagen.human.excitation)
+DEFAULT_RISE_TIME_S = 0.010  # the model's default actuator rise (trunklab.datagen.human.excitation)
 HUMAN_PARAMETERS = (
     ParameterSpec("subject", "base subject of Table 1", choices=SUBJECT_NAMES),
     ParameterSpec("age_y", "age (year)", 5, 110),
@@ -44,7 +44,7 @@ SPECS = {p.name: p for p in HUMAN_PARAMETERS}
 
 def base_values(base: dict, subject: str | None) -> dict:
     """Anthropometrics and model parameters of one base subject (or the custom base)."""
-    from datagen.human import SUBJECTS, TrunkParameters, calibrated_parameters
+    from trunklab.datagen.human import SUBJECTS, TrunkParameters, calibrated_parameters
 
     values: dict = {}
     if subject is not None:

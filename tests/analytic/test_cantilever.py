@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from datagen.human.beam import (assemble, circular_sections, element_rotation, local_consistent_mass,
+from trunklab.datagen.human.beam import (assemble, circular_sections, element_rotation, local_consistent_mass,
                                 local_stiffness, to_global)
 
 LENGTH_M, YOUNGS_PA, AREA_M2, DENSITY = 1.5, 7.0e10, 4.0e-4, 2700.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.human.newmark import modal_newmark_filter, modal_newmark_loop
+from trunklab.datagen.human.newmark import modal_newmark_filter, modal_newmark_loop
 
 # Chopra's classic SDOF: m = 0.2533 kg, k = 10 N/m, ζ = 0.05 (T_n = 1 s).
 MASS, STIFFNESS, ZETA = 0.2533, 10.0, 0.05
@@ -61,7 +61,7 @@ def test_filter_form_equals_the_loop_to_round_off():
 
 
 def test_fft_convolution_equals_the_filter_even_with_an_initial_force():
-    from datagen.human.convolution import convolve_modes, modal_kernels
+    from trunklab.datagen.human.convolution import convolve_modes, modal_kernels
 
     rng = np.random.default_rng(2)
     omega = np.array([12.0, 40.0, 150.0])

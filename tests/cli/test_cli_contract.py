@@ -7,13 +7,13 @@ import sys
 
 import pytest
 
-from datagen.effects import make_effect, parse_effect_spec
-from datagen.errors import InputError
+from trunklab.datagen.effects import make_effect, parse_effect_spec
+from trunklab.datagen.errors import InputError
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "datagen.cli", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "trunklab.datagen.cli", *args], capture_output=True, text=True, timeout=120
     )
 
 

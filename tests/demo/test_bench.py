@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 import types
 
-from datagen.cli import main
-from datagen.commands.bench import normalise_ratio, run_benches
+from trunklab.datagen.cli import main
+from trunklab.datagen.commands.bench import normalise_ratio, run_benches
 
 
 def _fake_bench(monkeypatch, name, result=None, error=None):
@@ -51,10 +51,10 @@ def test_cli_rejects_unknown_modules_and_unwritable_json(tmp_path, capsys):
 
 
 def test_aliased_figures_are_mapped_with_their_accuracy(monkeypatch):
-    _fake_bench(monkeypatch, "datagen.elephant.bench", {"forward": {
+    _fake_bench(monkeypatch, "trunklab.bench.elephant", {"forward": {
         "speedup_batch_large_vs_solve_ivp": 80.0, "tip_max_gap_vs_solve_ivp_m": 2e-4,
         "speedup_batch1_vs_solve_ivp": 9.0}})
-    document = run_benches(True, ("datagen.elephant.bench",))
+    document = run_benches(True, ("trunklab.bench.elephant",))
     rod = document["ratios"]["batched_rod_vs_solve_ivp"]
     assert rod["speedup"] == 80.0 and rod["accuracy"] == {"tip_max_gap_vs_solve_ivp_m": 2e-4}
     assert rod["speedup_batch1_vs_solve_ivp"] == 9.0

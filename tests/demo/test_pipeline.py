@@ -7,13 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from datagen.cli import main
-from datagen.demo import pipeline
-from datagen.viz.readback import read_rrd, scalar_values
+from trunklab.datagen.cli import main
+from trunklab.datagen.demo import pipeline
+from trunklab.datagen.viz.readback import read_rrd, scalar_values
 
 
 def _logging_step(ctx):
-    from datagen.viz.human import log_t8_signals
+    from trunklab.datagen.viz.human import log_t8_signals
 
     t = np.linspace(0.0, 1.0, 11)
     log_t8_signals(ctx.stream, t, 2.0 * t, np.full_like(t, 90.0))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.demo.sweep_step import demo_copy
+from trunklab.datagen.demo.sweep_step import demo_copy
 
 
 def test_demo_trunk_motion_settles_to_the_static_t8_deflection():
@@ -16,8 +16,8 @@ def test_demo_trunk_motion_settles_to_the_static_t8_deflection():
     fall short of it (each missing mode's φ²/ω² is positive). The node field and the T8 signal
     must agree, and the clamped pelvis must not move.
     """
-    from datagen.demo.trunk_step import human_step_response
-    from datagen.human import TrunkParameters
+    from trunklab.datagen.demo.trunk_step import human_step_response
+    from trunklab.datagen.human import TrunkParameters
 
     trunk, response = human_step_response(TrunkParameters(damping_ratio=0.6), force_max_N=100.0,
                                           duration_s=8.0, rise_time_s=0.5, fs_hz=500.0)
@@ -43,11 +43,11 @@ def test_demo_copy_sets_only_n_samples(tmp_path):
 
 
 def test_diagnosis_recording_is_merged_into_the_demo_stream(tmp_path):
-    from datagen.demo.diagnosis_step import _merge_recording
-    from datagen.demo.steps import DemoContext
-    from datagen.viz.diagnosis import log_diagnosis
-    from datagen.viz.readback import read_rrd, scalar_values
-    from datagen.viz.recording import close_recording, open_recording
+    from trunklab.datagen.demo.diagnosis_step import _merge_recording
+    from trunklab.datagen.demo.steps import DemoContext
+    from trunklab.datagen.viz.diagnosis import log_diagnosis
+    from trunklab.datagen.viz.readback import read_rrd, scalar_values
+    from trunklab.datagen.viz.recording import close_recording, open_recording
 
     t = np.linspace(0.0, 1.0, 8)
     source = log_diagnosis(tmp_path / "diag.rrd", model="human", t_s=t, measured=t, before=2 * t,
@@ -63,12 +63,12 @@ def test_diagnosis_recording_is_merged_into_the_demo_stream(tmp_path):
 
 def test_trunk_views_recording_is_consistent_with_the_signals(tmp_path):
     """The 3D frames read back from the .rrd agree with the T8 signal logged beside them."""
-    from datagen.demo.steps import DemoContext
-    from datagen.demo.trunk_step import HUMAN_SUBJECT, trunk_views_step
-    from datagen.human import SUBJECTS
-    from datagen.human.structure import trunk_structure
-    from datagen.viz.readback import read_rrd, scalar_values
-    from datagen.viz.recording import close_recording, open_recording
+    from trunklab.datagen.demo.steps import DemoContext
+    from trunklab.datagen.demo.trunk_step import HUMAN_SUBJECT, trunk_views_step
+    from trunklab.datagen.human import SUBJECTS
+    from trunklab.datagen.human.structure import trunk_structure
+    from trunklab.datagen.viz.readback import read_rrd, scalar_values
+    from trunklab.datagen.viz.recording import close_recording, open_recording
 
     stream, _ = open_recording("trunklab_test", tmp_path / "views.rrd")
     ctx = DemoContext(out_dir=tmp_path, quick=True, seed=0, stream=stream, progress=False)
@@ -99,9 +99,9 @@ def test_trunk_views_recording_is_consistent_with_the_signals(tmp_path):
 
 def test_per_sample_columns_compare_samples_under_one_condition(tmp_path):
     """A tiny database in the documented format: two conditions per sample, one failed row."""
-    from datagen.demo.sweep_step import per_sample_columns
-    from datagen.io.schema import TableLayout, rows_to_table
-    from datagen.io.shards import shard_path, write_shard
+    from trunklab.datagen.demo.sweep_step import per_sample_columns
+    from trunklab.datagen.io.schema import TableLayout, rows_to_table
+    from trunklab.datagen.io.shards import shard_path, write_shard
 
     layout = TableLayout(model="human", inputs={"height_cm": 0, "force_max_N": 0},
                          outputs=("K_N_per_m",), series={"t8_displacement_mm": 3})

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
-from datagen.human import TrunkParameters
-from datagen.measurements.synth_human import HumanProtocol
+from trunklab.datagen.human import TrunkParameters
+from trunklab.datagen.measurements.synth_human import HumanProtocol
 
 TEST_PROTOCOL = HumanProtocol(force_levels_N=(60.0, 100.0, 140.0), duration_s=1.0,
                               sample_rate_hz=500.0, onset_s=0.05, rise_s=0.03, release_s=0.5)
@@ -21,7 +21,7 @@ TRUE_PARAMETERS = TrunkParameters(stiffness_scale=1.8, mass_scale=0.35, damping_
 
 @pytest.fixture
 def synth_human(tmp_path):
-    from datagen.measurements.synthesize import synthesize
+    from trunklab.datagen.measurements.synthesize import synthesize
 
     def make(hidden: str, noise: str = "1", seed: int = 0, name: str = "m.parquet"):
         return synthesize("human", hidden, noise, seed, tmp_path / name,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.diagnosis.fitting import FitResult, block_robust_stderr
-from datagen.diagnosis.loop import time_blocks
+from trunklab.datagen.diagnosis.fitting import FitResult, block_robust_stderr
+from trunklab.datagen.diagnosis.loop import time_blocks
 
 
 def _ols(t, y):

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.diagnosis.decide import decide
-from datagen.diagnosis.fitting import FitProblem, aicc, fit
-from datagen.diagnosis.metrics import linear_trend, noise_sd_from_differences, relative_rms
-from datagen.diagnosis.screen import score_test
+from trunklab.datagen.diagnosis.decide import decide
+from trunklab.datagen.diagnosis.fitting import FitProblem, aicc, fit
+from trunklab.datagen.diagnosis.metrics import linear_trend, noise_sd_from_differences, relative_rms
+from trunklab.datagen.diagnosis.screen import score_test
 
 
 def decay_problem(data, t, sigma):
@@ -109,3 +109,86 @@ def test_linear_trend_t_statistic():
     assert linear_trend(x, 2 * x + 1)["slope"] == pytest.approx(2.0)
     rng = np.random.default_rng(3)
     assert abs(linear_trend(x, rng.normal(size=10))["t"]) < 4
+
+
+# --- the diagnosis core both families share (core.py, outcome.py) ---------------------------
+
+def _outcome(effect, accepted, delta_aicc):
+    from trunklab.datagen.diagnosis.decide import Decision
+    from trunklab.datagen.diagnosis.outcome import CandidateOutcome, HeldoutFigures
+
+    decision = Decision(accepted, 0.1, None, 30.0 if accepted else 1.0, 5.0, () if accepted else ("no",))
+    return CandidateOutcome(effect, 0.3, (0.2, 0.4), 12.0, 0.25, 0.01, 0.02, delta_aicc, decision,
+                            HeldoutFigures(40.0, 9.0, 0.1), {"own_key": 1})
+
+
+def test_ranking_puts_accepted_first_then_the_larger_aicc_gain():
+    from trunklab.datagen.diagnosis.core import rank
+
+    candidates = ("a", "b", "c", "d")
+    outcomes = [_outcome("a", False, -500.0), _outcome("b", True, -20.0), _outcome("c", True, -90.0),
+                _outcome("d", False, float("nan")), _outcome("plug", True, -1e6)]
+    ranked = [o.effect for o in rank(outcomes, candidates)]
+    # An unstable refit (non-finite dAICc) ranks last among the rejected; an effect the
+    # user added that is no candidate follows every candidate, whatever its figures.
+    assert ranked == ["c", "b", "a", "d", "plug"]
+
+
+def test_the_missing_effect_is_the_first_accepted_candidate_and_add_overrides_with_effect():
+    from trunklab.datagen.diagnosis.core import choose, rank
+
+    candidates = ("a", "b")
+    ranking = rank([_outcome("a", False, -500.0), _outcome("b", True, -20.0),
+                    _outcome("plug", True, -900.0)], candidates)
+    assert choose(ranking, candidates, None) == ("b", "b")
+    assert choose(ranking, candidates, "a") == ("b", "a")
+    rejected = rank([_outcome("a", False, -5.0), _outcome("b", False, -9.0)], candidates)
+    assert choose(rejected, candidates, None) == (None, None)
+    assert choose(rejected, candidates, "plug") == (None, "plug")
+
+
+def test_report_keys_of_a_ranking_entry_and_of_with_effect():
+    from trunklab.datagen.diagnosis.core import assemble_report
+    from trunklab.datagen.diagnosis.decide import RULE
+    from trunklab.datagen.diagnosis.outcome import WithEffect
+
+    entry = _outcome("a", True, -20.0).to_json()
+    assert set(entry) == {
+        "effect", "score", "screen_score_nR2", "screen_strength", "strength", "ci95", "error",
+        "heldout_error", "delta_aicc", "heldout_excess_explained", "heldout_chi2_drop",
+        "heldout_chi2_left", "expected_heldout_chi2_drop", "expected_heldout_chi2_drop_sd",
+        "detectable_strength", "accepted", "rejected_because", "own_key"}
+    assert entry["ci95"] == [0.2, 0.4] and entry["score"] == 0.1 and entry["rejected_because"] == []
+    w = WithEffect("a", 0.3, (0.2, 0.4), 0.01, 1.1, 2e-3, 0.02, 1.2, {"a": 0.3}, True, False, {},
+                   {"aicc": -5.0}).to_json()
+    assert set(w) == {"effect", "strength", "ci95", "error", "chi2_per_dof", "rss_m2", "heldout_error",
+                      "heldout_chi2_per_dof", "parameters", "accepted", "added_by_user", "localise", "aicc"}
+    report = assemble_report("human", {"error": 0.1}, [_outcome("a", True, -20.0)], "a", None,
+                             {"baseline": []}, {"force_model": "f"})
+    assert report["decision_rule"] is RULE and report["with_effect"] is None
+    assert set(report) == {"model", "baseline", "ranking", "missing_effect", "with_effect",
+                           "decision_rule", "force_model", "_curves"}
+
+
+def test_delta_aicc_is_the_noise_known_form():
+    from trunklab.datagen.diagnosis.core import delta_aicc
+
+    sigma = 2e-3
+    assert delta_aicc(90 * sigma**2, 100 * sigma**2, sigma) == pytest.approx(-8.0)
+    assert delta_aicc(1.0, 1.0, 0.5, added_parameters=3) == pytest.approx(6.0)
+
+
+def test_every_95_percent_interval_uses_one_z():
+    from trunklab.datagen.diagnosis.core import CandidateFit
+    from trunklab.datagen.diagnosis.decide import Z95, interval95
+    from trunklab.datagen.diagnosis.elephant_fit import StrengthFit
+
+    assert Z95 == 1.959964
+    assert interval95(1.0, 0.5) == (1.0 - Z95 * 0.5, 1.0 + Z95 * 0.5)
+    assert StrengthFit(1.0, 0.5, None).ci95 == interval95(1.0, 0.5)
+    candidate = CandidateFit("a", 1.0, 0.5, (0.0, 2.0), 1.0, 1.0, 1.0, 1.0, 10, 0.1, 0.1, None)
+    assert candidate.ci95 == interval95(1.0, 0.5)
+    t = np.linspace(0, 3, 300)
+    result = fit(decay_problem(2.0 * np.exp(-t / 0.8) + 0.01 * np.sin(40 * t), t, 0.01))
+    i = result.names.index("time_constant")
+    assert result.ci95("time_constant") == interval95(result.x[i], result.stderr[i])

@@ -2,8 +2,9 @@
 
 Four short reaches (1-1.4 s; trial 4 held out) keep each diagnosis within 7-20 s. Each of
 the three effects is planted at two strengths and two marker-noise levels (it must rank
-first), and at its stronger strength with 3 mm noise it must also be reported and lower the
-held-out misfit; ``python -m datagen.diagnosis.elephant_scorecard`` runs the same matrix on
+first; the stronger gradient and anisotropy at 3 mm are the single tests, which ask more),
+and at its stronger strength with 3 mm noise it must also be reported and lower the
+held-out misfit; ``python -m trunklab.datagen.diagnosis.elephant_scorecard`` runs the same matrix on
 eight full reaches and is quoted in docs/diagnosis.md. The diagnosis only sees the
 measurement file; the tests check what it reports against what was planted.
 """
@@ -18,9 +19,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from datagen.diagnosis.elephant_loop import run_elephant_loop
-from datagen.measurements.elephant_backbone import load_elephant_backbone
-from datagen.measurements.synthesize import synthesize
+from trunklab.datagen.diagnosis.elephant_loop import run_elephant_loop
+from trunklab.datagen.measurements.elephant_backbone import load_elephant_backbone
+from trunklab.datagen.measurements.synthesize import synthesize
 
 SHORT = {"n_trials": 4, "duration_range_s": (1.0, 1.4)}
 
@@ -45,7 +46,7 @@ def _backbone_file(tmp_path, frame):
 
 
 def _run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "datagen.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "trunklab.datagen.cli", *args], capture_output=True, text=True)
 
 
 def test_bad_backbones_exit_2_with_one_line(tmp_path):
@@ -87,7 +88,7 @@ def test_planted_stiffness_gradient_is_found_blind_and_the_excess_misfit_halves(
     real_read = pathlib.Path.read_text
     monkeypatch.setattr(pathlib.Path, "read_text", lambda self, *a, **k: (
         guarded(self) if str(self).endswith(".truth.json") else real_read(self, *a, **k)))
-    from datagen.diagnosis.run import diagnose
+    from trunklab.datagen.diagnosis.run import diagnose
 
     report = diagnose("elephant", path, tmp_path / "out", progress=False)
     assert report["ranking"][0]["effect"] == "stiffness_gradient"
@@ -136,24 +137,28 @@ def test_planted_viscosity_is_found_and_the_heldout_chi2_falls(tmp_path):
     assert w["ci95"][0] > 0 and w["ci95"][0] <= 0.016 <= w["ci95"][1]
 
 
-MATRIX = [(effect, strength, noise)
-          for effect, strengths in (("stiffness_gradient", (0.25, 0.5)),
-                                    ("anisotropic_stiffness", (0.25, 0.5)),
-                                    ("tissue_viscosity", (0.004, 0.008)))
-          for strength in strengths for noise in ("1", "2")]
+# The stronger stiffness plants at 3 mm are the two tests above (reported, the held-out
+# misfit halving, on their own seeds); the scorecard runs all twelve cases on eight reaches.
+COVERED_ABOVE = {("stiffness_gradient", 0.5, "1"), ("anisotropic_stiffness", 0.5, "1")}
+FULL_MATRIX = [(effect, strength, noise)
+               for effect, strengths in (("stiffness_gradient", (0.25, 0.5)),
+                                         ("anisotropic_stiffness", (0.25, 0.5)),
+                                         ("tissue_viscosity", (0.004, 0.008)))
+               for strength in strengths for noise in ("1", "2")]
+# (seed, case): each case keeps the seed of its place in the full matrix.
+MATRIX = [(300 + k, case) for k, case in enumerate(FULL_MATRIX) if case not in COVERED_ABOVE]
 
 
-@pytest.mark.parametrize("case", range(len(MATRIX)),
-                         ids=[f"{e}={s}@{3 * int(n)}mm" for e, s, n in MATRIX])
-def test_every_planted_effect_ranks_first_at_two_strengths_and_two_noise_levels(tmp_path, case):
+@pytest.mark.parametrize("seed, case", MATRIX, ids=[f"{e}={s}@{3 * int(n)}mm" for _, (e, s, n) in MATRIX])
+def test_every_planted_effect_ranks_first_at_two_strengths_and_two_noise_levels(tmp_path, seed, case):
     """The matrix of the scorecard on four short reaches, a fresh seed per case: the planted
     effect ranks first and its 95 % interval is of the right sign. Whether it is also
     reported depends on how much the one short held-out reach shows (docs/diagnosis.md);
     a miss is allowed only where the diagnosis says these trials could not show it: the
     planted strength under twice the detectable strength it states (at twice, the expected
     held-out chi^2 drop is about 100 with a spread of 20, against the 25 asked)."""
-    effect, strength, noise = MATRIX[case]
-    report = _diagnose(tmp_path, f"{effect}={strength}", noise=noise, seed=300 + case)
+    effect, strength, noise = case
+    report = _diagnose(tmp_path, f"{effect}={strength}", noise=noise, seed=seed)
     first = report["ranking"][0]
     assert first["effect"] == effect
     assert first["ci95"][1] > 0.0

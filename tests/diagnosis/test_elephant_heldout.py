@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.diagnosis import elephant_heldout
-from datagen.diagnosis.elephant_fit import EffectProblem, fit_programmes
-from datagen.diagnosis.elephant_heldout import crossvalidate, grid_start, other_folds
-from datagen.diagnosis.elephant_loop import measured_trials, split, trunk_with
-from datagen.measurements.elephant_backbone import load_elephant_backbone
-from datagen.measurements.synthesize import synthesize
+from trunklab.datagen.diagnosis import elephant_heldout
+from trunklab.datagen.diagnosis.elephant_fit import EffectProblem, fit_programmes
+from trunklab.datagen.diagnosis.elephant_heldout import crossvalidate, grid_start, other_folds
+from trunklab.datagen.diagnosis.elephant_loop import measured_trials, split, trunk_with
+from trunklab.datagen.measurements.elephant_backbone import load_elephant_backbone
+from trunklab.datagen.measurements.synthesize import synthesize
 
 
 def test_the_folds_hold_out_every_trial_exactly_once():

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.diagnosis.elephant_heldout import START
-from datagen.diagnosis.elephant_loop import trunk_with
-from datagen.diagnosis.elephant_sim import simulate_centres
+from trunklab.datagen.diagnosis.elephant_heldout import START
+from trunklab.datagen.diagnosis.elephant_loop import trunk_with
+from trunklab.datagen.diagnosis.elephant_sim import simulate_centres
 
 
 def test_a_row_is_the_same_alone_and_in_a_mixed_batch():
@@ -30,9 +30,9 @@ def test_numbers_that_leave_the_programme_unchanged_get_zero_columns_without_run
     """A bend-class reach's longitudinal target is its floor, so the relaxed stress is
     inactive: its column must be exactly zero and cost no run, while every other column is
     the plain finite difference of two simulations."""
-    from datagen.diagnosis import elephant_sim
-    from datagen.diagnosis.elephant_fit import FD_STEP, linearise
-    from datagen.diagnosis.elephant_sim import MeasuredTrial
+    from trunklab.datagen.diagnosis import elephant_sim
+    from trunklab.datagen.diagnosis.elephant_fit import FD_STEP, linearise
+    from trunklab.datagen.diagnosis.elephant_sim import MeasuredTrial
 
     trunk = trunk_with(None, 0.0)
     x = START["B"].as_array()
@@ -54,8 +54,8 @@ def test_numbers_that_leave_the_programme_unchanged_get_zero_columns_without_run
 
 
 def test_held_out_starts_move_by_the_mean_change_of_the_same_class():
-    from datagen.diagnosis.elephant_heldout import transferred_start
-    from datagen.diagnosis.elephant_sim import MeasuredTrial
+    from trunklab.datagen.diagnosis.elephant_heldout import transferred_start
+    from trunklab.datagen.diagnosis.elephant_sim import MeasuredTrial
 
     def trial(cls):
         return MeasuredTrial("T", cls, np.zeros(2), np.zeros((2, 10, 3)))

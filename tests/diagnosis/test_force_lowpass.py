@@ -6,7 +6,7 @@ no lag."""
 import numpy as np
 import pytest
 
-from datagen.diagnosis.human_model import FORCE_LOWPASS_HZ, _usable_cutoff, lowpass
+from trunklab.datagen.diagnosis.human_model import FORCE_LOWPASS_HZ, _usable_cutoff, lowpass
 
 
 def _gain_and_lag(frequency_hz: float, fs_hz: float = 2000.0):

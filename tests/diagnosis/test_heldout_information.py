@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP, heldout_information
+from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP, heldout_information
 
 N_TRIALS, N_VALUES, N_FOLDS, REPLICATES = 8, 60, 4, 4000
 

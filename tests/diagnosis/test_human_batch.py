@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from datagen.diagnosis.human_batch import simulate_groups
-from datagen.effects import effect_names, make_effect
-from datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, step_force
+from trunklab.datagen.diagnosis.human_batch import simulate_groups
+from trunklab.datagen.effects import effect_names, make_effect
+from trunklab.datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, step_force
 
 
 def test_batched_groups_match_human_trunk_simulate():
@@ -33,7 +33,7 @@ def test_non_broadcasting_effect_falls_back_to_rows():
     from dataclasses import dataclass
     from typing import ClassVar
 
-    from datagen.effects.human import CoulombFriction
+    from trunklab.datagen.effects.human import CoulombFriction
 
     @dataclass(frozen=True)
     class ScalarOnlyFriction(CoulombFriction):

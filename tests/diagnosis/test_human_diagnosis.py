@@ -11,8 +11,8 @@ import zlib
 
 import pytest
 
-from datagen.diagnosis.loop import run_loop
-from datagen.diagnosis.run import build_adapter
+from trunklab.datagen.diagnosis.loop import run_loop
+from trunklab.datagen.diagnosis.run import build_adapter
 
 CASES = [
     (effect, strength, noise)

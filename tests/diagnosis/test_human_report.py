@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from datagen.cli import main
-from datagen.diagnosis.run import diagnose
-from datagen.measurements.synthesize import truth_path
+from trunklab.datagen.cli import main
+from trunklab.datagen.diagnosis.run import diagnose
+from trunklab.datagen.measurements.synthesize import truth_path
 
 
 def test_diagnosis_never_opens_the_truth_file(synth_human, tmp_path, monkeypatch):

@@ -4,10 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from datagen.cli import main
-from datagen.elephant import ElephantTrunk, TrunkGeometry, generate_reaching_trials, trials_from_frame
-from datagen.elephant.estimation import estimate_forces
-from datagen.errors import InputError
+from trunklab.datagen.cli import main
+from trunklab.datagen.elephant import ElephantTrunk, TrunkGeometry, generate_reaching_trials, trials_from_frame
+from trunklab.datagen.elephant.estimation import estimate_forces
+from trunklab.datagen.errors import InputError
 
 
 @pytest.mark.parametrize("kwargs", [{"length_m": 0.0}, {"base_radius_m": 0.0}, {"tip_radius_m": -0.01}])

@@ -4,11 +4,11 @@ convergence, and independence of each trajectory from the rest of its batch."""
 import numpy as np
 import pytest
 
-from datagen.elephant import ElephantTrunk, simulate_batch, static_equilibrium
-from datagen.elephant.dynamics import default_time_step
-from datagen.elephant.reference import simulate_reference
-from datagen.elephant.rods import mechanical_energy
-from datagen.elephant.synthetic import reaching_programme
+from trunklab.datagen.elephant import ElephantTrunk, simulate_batch, static_equilibrium
+from trunklab.datagen.elephant.dynamics import default_time_step
+from trunklab.datagen.elephant.reference import simulate_reference
+from trunklab.datagen.elephant.rods import mechanical_energy
+from trunklab.datagen.elephant.synthetic import reaching_programme
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def test_batch_members_are_independent(trunk, reach):
 
 
 def test_batch_of_different_trunks_matches_separate_runs(reach):
-    from datagen.effects.base import make_effect
+    from trunklab.datagen.effects.base import make_effect
 
     soft = ElephantTrunk(effects=(make_effect("stiffness_gradient", 0.3),))
     stiff = ElephantTrunk()
@@ -98,8 +98,8 @@ def test_batch_of_different_trunks_matches_separate_runs(reach):
 
 def test_a_padded_batch_matches_separate_runs(reach):
     # 13 members run padded to 24 (kernel.padded_batch), each on its own trunk and programme.
-    from datagen.effects.base import make_effect
-    from datagen.elephant.kernel import padded_batch
+    from trunklab.datagen.effects.base import make_effect
+    from trunklab.datagen.elephant.kernel import padded_batch
 
     assert padded_batch(13) == 24
     trunks = [ElephantTrunk(effects=(make_effect("stiffness_gradient", 0.03 * k),)) for k in range(13)]

@@ -4,11 +4,11 @@ in strength, and each does what its documentation says."""
 import numpy as np
 import pytest
 
-from datagen.effects.base import effect_names, make_effect
-from datagen.elephant import ElephantTrunk, simulate_batch
-from datagen.elephant.dynamics import default_time_step
-from datagen.elephant.synthetic import reaching_programme
-from datagen.errors import InputError
+from trunklab.datagen.effects.base import effect_names, make_effect
+from trunklab.datagen.elephant import ElephantTrunk, simulate_batch
+from trunklab.datagen.elephant.dynamics import default_time_step
+from trunklab.datagen.elephant.synthetic import reaching_programme
+from trunklab.datagen.errors import InputError
 
 NAMES = ["anisotropic_stiffness", "hydrostatic_pressure", "stiffness_gradient", "tissue_viscosity"]
 

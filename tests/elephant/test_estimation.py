@@ -4,8 +4,8 @@ with noise, a DPP problem, and failed steps flagged."""
 import numpy as np
 import pytest
 
-from datagen.elephant import ElephantTrunk, generate_reaching_trials
-from datagen.elephant.estimation import StepProblem, estimate_forces
+from trunklab.datagen.elephant import ElephantTrunk, generate_reaching_trials
+from trunklab.datagen.elephant.estimation import StepProblem, estimate_forces
 
 
 @pytest.fixture(scope="module")

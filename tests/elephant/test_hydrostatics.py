@@ -5,13 +5,13 @@ modulus preserves volume better under radial contraction."""
 import numpy as np
 import pytest
 
-from datagen.effects.base import make_effect
-from datagen.elephant import ElephantTrunk, simulate_batch, static_equilibrium
-from datagen.elephant.hydrostatics import (build_segment_volumes, bulk_energy, pressure_forces,
+from trunklab.datagen.effects.base import make_effect
+from trunklab.datagen.elephant import ElephantTrunk, simulate_batch, static_equilibrium
+from trunklab.datagen.elephant.hydrostatics import (build_segment_volumes, bulk_energy, pressure_forces,
                                            segment_volumes)
-from datagen.elephant.kinematics import trunk_volume
-from datagen.elephant.rods import mechanical_energy
-from datagen.elephant.synthetic import muscle_areas_m2
+from trunklab.datagen.elephant.kinematics import trunk_volume
+from trunklab.datagen.elephant.rods import mechanical_energy
+from trunklab.datagen.elephant.synthetic import muscle_areas_m2
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,10 @@ member independent of the others."""
 import numpy as np
 import pytest
 
-from datagen.effects.base import make_effect
-from datagen.elephant import ElephantTrunk
-from datagen.elephant.kernel import BatchKernel
-from datagen.elephant.rods import accelerations
+from trunklab.datagen.effects.base import make_effect
+from trunklab.datagen.elephant import ElephantTrunk
+from trunklab.datagen.elephant.kernel import BatchKernel
+from trunklab.datagen.elephant.rods import accelerations
 
 
 def _state(trunk, batch, seed=0):

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from datagen.elephant import ElephantTrunk, movement_class, segment_curvature, segment_lengths
-from datagen.elephant.kinematics import segment_curvature_components, segment_curvature_signed, trunk_volume
+from trunklab.datagen.elephant import ElephantTrunk, movement_class, segment_curvature, segment_lengths
+from trunklab.datagen.elephant.kinematics import segment_curvature_components, segment_curvature_signed, trunk_volume
 
 
 def arc(kappa_per_m, spacing_m=0.2, n=10):

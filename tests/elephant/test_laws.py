@@ -4,9 +4,9 @@ the adjusted R^2 definition, and inversion that reproduces the requested shape."
 import numpy as np
 import pytest
 
-from datagen.elephant import fit_stereotypical_laws, invert_laws
-from datagen.elephant.laws import fit_quadratic_laws, invert_quadratic_laws
-from datagen.errors import InputError
+from trunklab.datagen.elephant import fit_stereotypical_laws, invert_laws
+from trunklab.datagen.elephant.laws import fit_quadratic_laws, invert_quadratic_laws
+from trunklab.datagen.errors import InputError
 
 
 def planted(n=200, nseg=9, noise=0.0, seed=0):

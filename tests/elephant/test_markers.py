@@ -4,9 +4,9 @@ the marker noise (the fitted ellipse extrapolates from the dorsal arc)."""
 import numpy as np
 import pytest
 
-from datagen.elephant import ElephantTrunk, static_equilibrium
-from datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
-from datagen.errors import InputError
+from trunklab.datagen.elephant import ElephantTrunk, static_equilibrium
+from trunklab.datagen.elephant.markers import reconstruct_centres, synthesise_dorsal_markers
+from trunklab.datagen.errors import InputError
 
 
 @pytest.fixture(scope="module")

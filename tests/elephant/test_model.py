@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from datagen.elephant import ElephantTrunk, TrunkGeometry
-from datagen.elephant.info import model_info
+from trunklab.datagen.elephant import ElephantTrunk, TrunkGeometry
+from trunklab.datagen.elephant.info import model_info
 
 
 def test_counts_and_mass():
@@ -56,7 +56,7 @@ def test_region_moduli_and_callable():
 def test_cli_model_info(capsys):
     import json
 
-    from datagen.cli import main
+    from trunklab.datagen.cli import main
 
     assert main(["model", "info", "elephant", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from datagen.elephant import interpolate_shapes
-from datagen.elephant.reaching import minimum_jerk
-from datagen.errors import InputError
+from trunklab.datagen.elephant import interpolate_shapes
+from trunklab.datagen.elephant.reaching import minimum_jerk
+from trunklab.datagen.errors import InputError
 
 
 def test_convex_interpolation():

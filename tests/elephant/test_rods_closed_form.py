@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from datagen.elephant.rods import RodSystem, internal_forces
-from datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
+from trunklab.datagen.elephant.rods import RodSystem, internal_forces
+from trunklab.datagen.elephant.statics import natural_frequencies_hz, static_equilibrium
 
 G = 9.81
 

@@ -4,10 +4,10 @@
 import numpy as np
 import pytest
 
-from datagen.effects.base import make_effect
-from datagen.elephant import ElephantTrunk
-from datagen.elephant.rods import internal_forces, tangent_stiffness
-from datagen.elephant.static_kernel import rod_forces, rod_tangent
+from trunklab.datagen.effects.base import make_effect
+from trunklab.datagen.elephant import ElephantTrunk
+from trunklab.datagen.elephant.rods import internal_forces, tangent_stiffness
+from trunklab.datagen.elephant.static_kernel import rod_forces, rod_tangent
 
 EFFECTS = [(), (make_effect("stiffness_gradient", 0.4),),
            (make_effect("hydrostatic_pressure", 1.0, model="elephant"),)]

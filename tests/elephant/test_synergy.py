@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.elephant.dynamics import CONTROL_HZ
-from datagen.elephant.synergy import KPA, Synergy, muscle_areas_m2, synergy_programme
-from datagen.elephant.synthetic import draw_synergy, reaching_programme
-from datagen.elephant.trunk import ElephantTrunk
+from trunklab.datagen.elephant.dynamics import CONTROL_HZ
+from trunklab.datagen.elephant.synergy import KPA, Synergy, muscle_areas_m2, synergy_programme
+from trunklab.datagen.elephant.synthetic import draw_synergy, reaching_programme
+from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 TRUNK = ElephantTrunk()
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.human import Anthropometry
-from datagen.human.family import anthropometric_family
-from datagen.human.structure import trunk_structure
+from trunklab.datagen.human import Anthropometry
+from trunklab.datagen.human.family import anthropometric_family
+from trunklab.datagen.human.structure import trunk_structure
 
 SUBJECTS = [
     (Anthropometry(28.0, 68.0, 173.0), 1.8),

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from datagen.errors import InputError
-from datagen.human import calibrated_parameters
-from datagen.human.calibration import calibrate_table
-from datagen.human.table import SHIPPED_TABLE2, check_row, load_table
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human import calibrated_parameters
+from trunklab.datagen.human.calibration import calibrate_table
+from trunklab.datagen.human.table import SHIPPED_TABLE2, check_row, load_table
 
 # Table 2 of seed 000 as printed (subject, F_max N, d0 mm, K N/m, M kg, ωn Hz, ωd Hz, ε).
 PAPER_TABLE2 = [

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from datagen.human import calibration_cache
-from datagen.human.parameters import TrunkParameters
-from datagen.human.table import SHIPPED_TABLE2
+from trunklab.datagen.human import calibration_cache
+from trunklab.datagen.human.parameters import TrunkParameters
+from trunklab.datagen.human.table import SHIPPED_TABLE2
 
 
 def test_round_trip_is_exact(tmp_path, monkeypatch):

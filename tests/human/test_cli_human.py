@@ -9,13 +9,13 @@ import sys
 import pandas as pd
 import pytest
 
-from datagen.errors import InputError
-from datagen.human.info import model_info
-from datagen.human.table import SHIPPED_TABLE2
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human.info import model_info
+from trunklab.datagen.human.table import SHIPPED_TABLE2
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "datagen.cli", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "trunklab.datagen.cli", *args], capture_output=True, text=True, timeout=300)
 
 
 def test_model_info_human_json():

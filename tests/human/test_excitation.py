@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.errors import InputError
-from datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, half_sine_force, step_force
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, half_sine_force, step_force
 
 
 def test_step_starts_at_rest_and_reaches_its_level_after_the_rise():

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.effects import effect_names, make_effect
-from datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, identify_response, step_force
-from datagen.human.nonlinear import modal_newmark_t8_nonlinear
+from trunklab.datagen.effects import effect_names, make_effect
+from trunklab.datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, identify_response, step_force
+from trunklab.datagen.human.nonlinear import modal_newmark_t8_nonlinear
 
 PARAMS = TrunkParameters(stiffness_scale=1.9, mass_scale=0.35, damping_ratio=0.2)
 NAMES = effect_names("human")
@@ -88,7 +88,7 @@ def test_coulomb_friction_on_an_sdof_loses_2Fc_over_k_per_half_cycle():
     # Closed form for dry friction on an undamped oscillator: each half cycle the swing
     # about the static level shrinks by 2·F_c/k, a straight-line envelope (viscous damping
     # would shrink it by a constant ratio instead).
-    from datagen.effects.human import HumanEffectContext
+    from trunklab.datagen.effects.human import HumanEffectContext
 
     omega = 2 * np.pi * 3.0
     stiffness = omega**2  # unit modal mass, T8 participation 1

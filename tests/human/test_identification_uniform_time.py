@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.errors import InputError
-from datagen.human import identify_response
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.human import identify_response
 
 
 def _sdof_step(natural_hz, damping_ratio, stiffness=7000.0, force=100.0, fs=2000.0, duration=2.0):

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, step_force
-from datagen.human.newmark import full_space_newmark
-from datagen.human.reduced import ritz_modes
-from datagen.human.structure import trunk_modes
+from trunklab.datagen.human import SUBJECTS, HumanTrunk, TrunkParameters, step_force
+from trunklab.datagen.human.newmark import full_space_newmark
+from trunklab.datagen.human.reduced import ritz_modes
+from trunklab.datagen.human.structure import trunk_modes
 
 PARAMS = TrunkParameters(stiffness_scale=1.9, mass_scale=0.3, damping_ratio=0.25)
 

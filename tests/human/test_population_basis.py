@@ -13,9 +13,9 @@ import itertools
 import numpy as np
 import pytest
 
-from datagen.human import Anthropometry, HumanTrunk, TrunkParameters, identify_response, step_force
-from datagen.human.population_basis import BOX, ReducedBasisModes, reduced_modes
-from datagen.human.structure import trunk_modes
+from trunklab.datagen.human import Anthropometry, HumanTrunk, TrunkParameters, identify_response, step_force
+from trunklab.datagen.human.population_basis import BOX, ReducedBasisModes, reduced_modes
+from trunklab.datagen.human.structure import trunk_modes
 
 
 def _person(height_cm, bmi, sex="male"):
@@ -81,8 +81,8 @@ def test_basis_bits_do_not_depend_on_the_callers_blas_threads_or_the_disk_cache(
     # all of these are the same bits.
     from threadpoolctl import threadpool_limits
 
-    from datagen.human import basis_cache
-    from datagen.human.population_basis import population_basis
+    from trunklab.datagen.human import basis_cache
+    from trunklab.datagen.human.population_basis import population_basis
 
     monkeypatch.setenv("TRUNKLAB_CACHE_DIR", str(tmp_path))
     assert basis_cache.load("male") is None

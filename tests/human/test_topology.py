@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.human import SUBJECTS, Anthropometry, HumanTrunk
-from datagen.human.anthropometry import DE_LEVA_MASS_FRACTION
-from datagen.human.geometry import MUSCLE_GROUPS, build_topology
+from trunklab.datagen.human import SUBJECTS, Anthropometry, HumanTrunk
+from trunklab.datagen.human.anthropometry import DE_LEVA_MASS_FRACTION
+from trunklab.datagen.human.geometry import MUSCLE_GROUPS, build_topology
 
 
 @pytest.fixture(scope="module")

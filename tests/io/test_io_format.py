@@ -9,10 +9,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from datagen.errors import InputError
-from datagen.io import TableLayout, content_sha256, iter_batches, open_dataset, read_table, rows_to_table, write_card
-from datagen.io.schema import decode_metadata
-from datagen.io.shards import complete_shards, remove_temporaries, shard_path, write_shard
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io import TableLayout, content_sha256, iter_batches, open_dataset, read_table, rows_to_table, write_card
+from trunklab.datagen.io.schema import decode_metadata
+from trunklab.datagen.io.shards import complete_shards, remove_temporaries, shard_path, write_shard
 
 LAYOUT = TableLayout(model="human", labels=("subject",), inputs={"mass_kg": 0, "forces_N": 3},
                      outputs=("d0_mm",), series={"x_mm": 5})

@@ -6,11 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from datagen.errors import InputError
-from datagen.measurements.elephant_backbone import elephant_backbone_from_frame, load_elephant_backbone
-from datagen.measurements.human_series import human_series_from_frame, load_human_series
-from datagen.measurements.human_table import load_human_table
-from datagen.measurements.noise import REALISTIC, parse_noise
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.elephant_backbone import elephant_backbone_from_frame, load_elephant_backbone
+from trunklab.datagen.measurements.human_series import human_series_from_frame, load_human_series
+from trunklab.datagen.measurements.human_table import load_human_table
+from trunklab.datagen.measurements.noise import REALISTIC, parse_noise
 
 
 def human_frame(n=200, force=100.0, disp_scale_mm=1.0):

@@ -24,7 +24,7 @@ def elephant_db(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def human_forward_ckpt(human_db, tmp_path_factory) -> Path:
-    from surrogates import train_surrogate
+    from trunklab.surrogates import train_surrogate
 
     out = tmp_path_factory.mktemp("ckpt") / "human-forward"
     train_surrogate(human_db, "human-forward", out, epochs=150, seed=0, progress=False)

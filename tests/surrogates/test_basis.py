@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from surrogates.basis import _principal_components, reduced_weights
-from surrogates.checkpoint import load_surrogate
+from trunklab.surrogates.basis import _principal_components, reduced_weights
+from trunklab.surrogates.checkpoint import load_surrogate
 
 
 def test_a_family_of_rank_three_needs_three_components():
@@ -57,9 +57,9 @@ def test_human_forward_checkpoint_predicts_series_through_its_basis(human_forwar
 
 
 def test_folded_prediction_matches_the_plain_decoding(human_forward_ckpt, human_db):
-    from surrogates.data import SampleSplit, load_split
-    from surrogates.database import open_database
-    from surrogates.features import decode_blocks, encode_blocks
+    from trunklab.surrogates.data import SampleSplit, load_split
+    from trunklab.surrogates.database import open_database
+    from trunklab.surrogates.features import decode_blocks, encode_blocks
 
     surrogate = load_surrogate(human_forward_ckpt)
     split = SampleSplit(**surrogate.config["split"])

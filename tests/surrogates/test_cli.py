@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from datagen.cli import main
+from trunklab.datagen.cli import main
 from tiny_databases import write_elephant_db, write_human_db
 
 

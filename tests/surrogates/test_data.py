@@ -7,9 +7,9 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from surrogates.data import SampleSplit, iter_minibatches, load_split, split_for, split_statistics
-from surrogates.database import open_database
-from surrogates.models import build_spec
+from trunklab.surrogates.data import SampleSplit, iter_minibatches, load_split, split_for, split_statistics
+from trunklab.surrogates.database import open_database
+from trunklab.surrogates.models import build_spec
 from tiny_databases import write_human_db
 
 

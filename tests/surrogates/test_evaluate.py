@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from surrogates import evaluate_surrogate, train_surrogate
-from surrogates.drive import StereotypicalLawsBaseline
+from trunklab.surrogates import evaluate_surrogate, train_surrogate
+from trunklab.surrogates.drive import StereotypicalLawsBaseline
 from tiny_databases import ElephantFixturePhysics, HumanFixturePhysics
 
 

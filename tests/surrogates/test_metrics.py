@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from surrogates.features import Block, RunningMoments
-from surrogates.metrics import heldout_errors, region_errors
+from trunklab.surrogates.features import Block, RunningMoments
+from trunklab.surrogates.metrics import heldout_errors, region_errors
 
 
 def test_a_scaled_series_has_the_scale_error_as_its_relative_l2():

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 import torch
 
-from datagen.errors import InputError
-from surrogates import train_surrogate
-from surrogates.checkpoint import load_surrogate
-from surrogates.data import SampleSplit, load_split
-from surrogates.database import open_database
-from surrogates.metrics import heldout_errors
-from surrogates.train import TrainConfig
+from trunklab.datagen.errors import InputError
+from trunklab.surrogates import train_surrogate
+from trunklab.surrogates.checkpoint import load_surrogate
+from trunklab.surrogates.data import SampleSplit, load_split
+from trunklab.surrogates.database import open_database
+from trunklab.surrogates.metrics import heldout_errors
+from trunklab.surrogates.train import TrainConfig
 
 
 def _weights(ckpt):

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from datagen.io.schema import TableLayout
-from sweeps.adapters.base import Adapter, ParameterSpec
+from trunklab.datagen.io.schema import TableLayout
+from trunklab.sweeps.adapters.base import Adapter, ParameterSpec
 
 A, B = 7.0, 0.1
 

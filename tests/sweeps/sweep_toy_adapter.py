@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from datagen.io.schema import TableLayout
-from sweeps.adapters.base import Adapter, ParameterSpec
+from trunklab.datagen.io.schema import TableLayout
+from trunklab.sweeps.adapters.base import Adapter, ParameterSpec
 
 N_SERIES = 64
 DT_S = 0.01

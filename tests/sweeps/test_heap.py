@@ -10,12 +10,12 @@ import sys
 
 import pytest
 
-from sweeps.heap import _glibc
+from trunklab.sweeps.heap import _glibc
 
 SCRIPT = """
 import resource
 import numpy as np
-from sweeps.heap import heap_reuse
+from trunklab.sweeps.heap import heap_reuse
 
 def faults(n=40):
     start = resource.getrusage(resource.RUSAGE_SELF).ru_minflt

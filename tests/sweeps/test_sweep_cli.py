@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from datagen.cli import main
+from trunklab.datagen.cli import main
 
 BASE = {
     "human": """

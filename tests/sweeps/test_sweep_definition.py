@@ -5,8 +5,8 @@ import textwrap
 import pytest
 from sweep_toy_adapter import ToyAdapter
 
-from datagen.errors import InputError
-from sweeps.definition import load_definition
+from trunklab.datagen.errors import InputError
+from trunklab.sweeps.definition import load_definition
 
 GOOD = """
 [sweep]

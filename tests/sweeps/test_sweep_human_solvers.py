@@ -11,8 +11,8 @@ import textwrap
 
 import numpy as np
 
-from datagen.io import content_sha256, read_table
-from sweeps.runner import run_sweep
+from trunklab.datagen.io import content_sha256, read_table
+from trunklab.sweeps.runner import run_sweep
 
 DEFINITION = """
 [sweep]

@@ -8,11 +8,11 @@ import textwrap
 import numpy as np
 import pytest
 
-from datagen.io import read_table
-from sweeps.adapters import get_adapter
-from sweeps.definition import load_definition
-from sweeps.plan import shard_tasks
-from sweeps.runner import run_sweep
+from trunklab.datagen.io import read_table
+from trunklab.sweeps.adapters import get_adapter
+from trunklab.sweeps.definition import load_definition
+from trunklab.sweeps.plan import shard_tasks
+from trunklab.sweeps.runner import run_sweep
 
 HUMAN = """
 [sweep]
@@ -166,7 +166,7 @@ duration_s = 0.5
 def test_rows_of_different_trunks_batched_equal_rows_run_alone(tmp_path, monkeypatch):
     # A sampled gradient gives every sample its own trunk; trunks of one step share a call
     # (here two at the 1 ms cap; the stiffest, at its own 0.91 ms, runs alone).
-    import datagen.elephant.dynamics as dynamics
+    import trunklab.datagen.elephant.dynamics as dynamics
 
     definition = load_definition(write(tmp_path, "g.toml", GRADED))
     adapter = get_adapter("elephant")
@@ -240,7 +240,7 @@ youngs_modulus_Pa = 1.0e6
 @pytest.fixture
 def fresh_trunk_cache():
     """The adapter keeps prepared trunks (and their steps) per process: start and end clean."""
-    from sweeps.adapters import elephant
+    from trunklab.sweeps.adapters import elephant
 
     elephant._prepared.cache_clear()
     yield elephant
@@ -251,8 +251,8 @@ def test_a_softened_trunk_runs_at_the_baseline_step(tmp_path, fresh_trunk_cache)
     # A soft distal third lowers the rest bound's highest frequency, so the trunk's own step
     # is 2 ms; this strongly squeezed reach then blew up (segments 0.06..2.2 x rest). At the
     # baseline trunk's 1 ms step it runs, and a 0.5 ms step gives the same tip.
-    from datagen.elephant.dynamics import default_time_step, simulate_batch
-    from sweeps.adapters.elephant_programme import force_programme
+    from trunklab.datagen.elephant.dynamics import default_time_step, simulate_batch
+    from trunklab.sweeps.adapters.elephant_programme import force_programme
 
     elephant = fresh_trunk_cache
     db = run_sweep(write(tmp_path, "c.toml", SOFT_TIP), tmp_path / "db", progress=False)
@@ -262,7 +262,7 @@ def test_a_softened_trunk_runs_at_the_baseline_step(tmp_path, fresh_trunk_cache)
         lengths = np.asarray(df.loc[case, "segment_length_m"])
         assert np.all((lengths > 0.9 * 1.85 / 9) & (lengths < 1.1 * 1.85 / 9))
     prepared = elephant._prepared((3.0e6, 1.0e6, 0.3e6), 0.0, ())
-    from datagen.elephant.trunk import ElephantTrunk
+    from trunklab.datagen.elephant.trunk import ElephantTrunk
 
     assert default_time_step(prepared.trunk) > prepared.time_step(100.0) == default_time_step(ElephantTrunk())
     row = df.loc["soft_tip"]
@@ -277,7 +277,7 @@ def test_a_collapsing_truss_is_an_unstable_row_and_the_sweep_goes_on(tmp_path, f
                                                                        monkeypatch):
     # Without the cap (the trunk's own 2 ms step) the soft tip's sections fold: the row is
     # unstable with the reason, and the other stiffness case still runs.
-    from datagen.elephant import dynamics
+    from trunklab.datagen.elephant import dynamics
 
     monkeypatch.setattr(dynamics, "capped_time_step", dynamics.default_time_step)
     db = run_sweep(write(tmp_path, "c.toml", SOFT_TIP), tmp_path / "db", progress=False)

@@ -15,12 +15,12 @@ import pyarrow.parquet as pq
 import pytest
 from sweep_toy_adapter import ToyAdapter, step_response_m
 
-from datagen.errors import InputError
-from datagen.io import content_sha256, open_dataset, read_table
-from datagen.io.shards import shard_files
-from sweeps.definition import load_definition
-from sweeps.plan import sample_columns
-from sweeps.runner import run_sweep
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.io import content_sha256, open_dataset, read_table
+from trunklab.datagen.io.shards import shard_files
+from trunklab.sweeps.definition import load_definition
+from trunklab.sweeps.plan import sample_columns
+from trunklab.sweeps.runner import run_sweep
 
 DEFINITION = """
 [sweep]
@@ -132,7 +132,7 @@ def test_dask_workers_profiler_paused_during_shards_and_restarted(tmp_path, monk
     it while its shards compute and leaves it running afterwards."""
     from distributed import LocalCluster, get_worker
 
-    import sweeps.execution as execution
+    import trunklab.sweeps.execution as execution
 
     log = tmp_path / "profiler-while-computing.txt"  # the spy travels pickled, by value
     real = execution.compute_shard
@@ -189,7 +189,7 @@ _KILLABLE = """
 import sys
 sys.path[:0] = [{tests!r}, {root!r}]
 from sweep_toy_adapter import ToyAdapter
-from sweeps.runner import run_sweep
+from trunklab.sweeps.runner import run_sweep
 run_sweep({defn!r}, {out!r}, workers=int(sys.argv[1]), progress=False, adapter=ToyAdapter(),
           resume=True)
 """

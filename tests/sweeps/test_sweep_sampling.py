@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from sweeps.correlation import correlation_matrix, couple
-from sweeps.distributions import Choice, LogNormal, Normal, TruncNormal, Uniform
-from sweeps.samplers import n_points, unit_samples
+from trunklab.sweeps.correlation import correlation_matrix, couple
+from trunklab.sweeps.distributions import Choice, LogNormal, Normal, TruncNormal, Uniform
+from trunklab.sweeps.samplers import n_points, unit_samples
 
 
 @pytest.mark.parametrize("sampler", ["sobol", "lhs", "random", "saltelli"])

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from sweep_ishigami_adapter import IshigamiAdapter, ishigami_indices
 
-from datagen.errors import InputError
-from sweeps.runner import run_sweep
-from sweeps.sensitivity import sobol_table, write_outputs
+from trunklab.datagen.errors import InputError
+from trunklab.sweeps.runner import run_sweep
+from trunklab.sweeps.sensitivity import sobol_table, write_outputs
 
 DEFINITION = """
 [sweep]

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.errors import InputError
-from datagen.viz.colors import scalar_colors
-from datagen.viz.elephant import log_elephant_trunk, log_tip_signals
-from datagen.viz.human import log_human_trunk, log_t8_signals
-from datagen.viz.readback import read_rrd, scalar_values
-from datagen.viz.recording import close_recording, open_recording
-from datagen.viz.surrogate import epoch_logger, log_surrogate_vs_physics
-from datagen.viz.sweep import log_parameter_scatter, log_sample_properties
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.colors import scalar_colors
+from trunklab.datagen.viz.elephant import log_elephant_trunk, log_tip_signals
+from trunklab.datagen.viz.human import log_human_trunk, log_t8_signals
+from trunklab.datagen.viz.readback import read_rrd, scalar_values
+from trunklab.datagen.viz.recording import close_recording, open_recording
+from trunklab.datagen.viz.surrogate import epoch_logger, log_surrogate_vs_physics
+from trunklab.datagen.viz.sweep import log_parameter_scatter, log_sample_properties
 
 
 def _record(tmp_path, log):

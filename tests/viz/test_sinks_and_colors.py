@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datagen.errors import InputError
-from datagen.viz.colors import group_colors, scalar_colors
-from datagen.viz.diagnosis import log_diagnosis
-from datagen.viz.readback import read_rrd, scalar_values
-from datagen.viz.recording import close_recording, open_recording
+from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.colors import group_colors, scalar_colors
+from trunklab.datagen.viz.diagnosis import log_diagnosis
+from trunklab.datagen.viz.readback import read_rrd, scalar_values
+from trunklab.datagen.viz.recording import close_recording, open_recording
 
 
 def test_spawn_without_display_still_writes_the_file(tmp_path, monkeypatch):

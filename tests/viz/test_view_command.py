@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.cli import main
-from datagen.viz.human import log_t8_signals
-from datagen.viz.recording import close_recording, open_recording
+from trunklab.datagen.cli import main
+from trunklab.datagen.viz.human import log_t8_signals
+from trunklab.datagen.viz.recording import close_recording, open_recording
 
 
 def _write(path):

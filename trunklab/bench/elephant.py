@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from datagen.benchtime import median_wall_and_cpu
+from trunklab.bench.timing import median_wall_and_cpu
 
 
 # Both wall-clock and process CPU time are recorded: on a shared, oversubscribed machine
@@ -36,10 +36,10 @@ def _median_time(fn, repeats: int, label: str | None = None) -> float:
 
 
 def _forward(quick: bool) -> dict:
-    from datagen.elephant.dynamics import simulate_batch
-    from datagen.elephant.reference import simulate_reference
-    from datagen.elephant.synthetic import reaching_programme
-    from datagen.elephant.trunk import ElephantTrunk
+    from trunklab.datagen.elephant.dynamics import simulate_batch
+    from trunklab.datagen.elephant.reference import simulate_reference
+    from trunklab.datagen.elephant.synthetic import reaching_programme
+    from trunklab.datagen.elephant.trunk import ElephantTrunk
 
     trunk = ElephantTrunk()
     duration = 0.5 if quick else 2.0
@@ -82,10 +82,10 @@ def _estimation(quick: bool) -> dict:
     import cvxpy as cp
     from scipy.optimize import least_squares
 
-    from datagen.elephant.estimation import (TIKHONOV_WEIGHT, StepProblem, differentiate,
+    from trunklab.datagen.elephant.estimation import (TIKHONOV_WEIGHT, StepProblem, differentiate,
                                              force_bounds_N, step_system)
-    from datagen.elephant.synthetic import generate_reaching_trials
-    from datagen.elephant.trunk import ElephantTrunk
+    from trunklab.datagen.elephant.synthetic import generate_reaching_trials
+    from trunklab.datagen.elephant.trunk import ElephantTrunk
 
     trunk = ElephantTrunk()
     _, truth = generate_reaching_trials(1, seed=3, trunk=trunk)

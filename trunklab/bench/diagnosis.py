@@ -30,10 +30,10 @@ def _median_time(fn, repeats: int) -> tuple[float, object]:
 
 
 def run(quick: bool = False) -> dict:
-    from datagen.diagnosis.run import diagnose
-    from datagen.human import TrunkParameters
-    from datagen.measurements.synth_human import HumanProtocol
-    from datagen.measurements.synthesize import synthesize
+    from trunklab.datagen.diagnosis.run import diagnose
+    from trunklab.datagen.human import TrunkParameters
+    from trunklab.datagen.measurements.synth_human import HumanProtocol
+    from trunklab.datagen.measurements.synthesize import synthesize
 
     repeats = 1 if quick else 3
     figures: dict = {"repeats": repeats}

@@ -20,15 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from datagen.benchtime import median_wall_and_cpu
+from trunklab.bench.timing import median_wall_and_cpu
 
-from datagen.human.anthropometry import SUBJECTS
-from datagen.human.excitation import step_force
-from datagen.human.model import HumanTrunk
-from datagen.human.newmark import full_space_newmark
-from datagen.human.parameters import TrunkParameters
-from datagen.human.reduced import ritz_modes, stiffness_family_basis
-from datagen.human.structure import trunk_modes, trunk_structure
+from trunklab.datagen.human.anthropometry import SUBJECTS
+from trunklab.datagen.human.excitation import step_force
+from trunklab.datagen.human.model import HumanTrunk
+from trunklab.datagen.human.newmark import full_space_newmark
+from trunklab.datagen.human.parameters import TrunkParameters
+from trunklab.datagen.human.reduced import ritz_modes, stiffness_family_basis
+from trunklab.datagen.human.structure import trunk_modes, trunk_structure
 
 _PARAMS = TrunkParameters(stiffness_scale=1.9, mass_scale=0.3, damping_ratio=0.25)
 

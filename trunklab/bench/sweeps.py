@@ -104,7 +104,7 @@ def _interleaved_runs(text: str, n: int, shard: int, repeats: int, root: Path, e
     own samples (its own seed): the human model caches modes per subject, and the pool's
     forked workers inherit that cache, so repeated subjects would time cache hits.
     """
-    from sweeps.runner import run_sweep
+    from trunklab.sweeps.runner import run_sweep
 
     timings = {name: ([], []) for name in engines}
     for round_ in range(repeats + 1):
@@ -121,8 +121,8 @@ def _interleaved_runs(text: str, n: int, shard: int, repeats: int, root: Path, e
 
 
 def _same_data_on_every_engine(text: str, root: Path, cluster) -> bool:
-    from datagen.io import content_sha256
-    from sweeps.runner import run_sweep
+    from trunklab.datagen.io import content_sha256
+    from trunklab.sweeps.runner import run_sweep
 
     definition = root / "determinism.toml"
     definition.write_text(textwrap.dedent(text.format(n=4, shard=1, seed=12345)))
@@ -137,9 +137,9 @@ def human_physics_ms(n: int = 32) -> dict:
     solve (both solvers), the simulation and the identification, in this process."""
     import numpy as np
 
-    from datagen.human import Anthropometry, HumanTrunk, TrunkParameters, identify_response, step_force
-    from datagen.human.population_basis import ReducedBasisModes, population_basis
-    from datagen.human.structure import trunk_modes
+    from trunklab.datagen.human import Anthropometry, HumanTrunk, TrunkParameters, identify_response, step_force
+    from trunklab.datagen.human.population_basis import ReducedBasisModes, population_basis
+    from trunklab.datagen.human.structure import trunk_modes
 
     rng = np.random.default_rng(4)
     people = [Anthropometry(30.0, rng.uniform(19, 28) * h**2 / 1e4, h) for h in rng.normal(175, 7, n)]
@@ -154,7 +154,7 @@ def human_physics_ms(n: int = 32) -> dict:
             job(k)
         return 1e3 * (time.process_time() - start) / n
 
-    from sweeps.execution import single_threaded_blas
+    from trunklab.sweeps.execution import single_threaded_blas
 
     with single_threaded_blas():
         exact = cpu_ms(lambda k: trunk_modes(people[k], float(scales[k]), 20))
@@ -204,7 +204,7 @@ def parquet_write(quick: bool) -> dict:
     import numpy as np
     import pyarrow as pa
 
-    from datagen.io.shards import write_shard
+    from trunklab.datagen.io.shards import write_shard
 
     n_rows = 500 if quick else 2000
     rng = np.random.default_rng(0)

@@ -2,7 +2,7 @@
 
 The bench makes its own small database with the shipped ``quickstart`` sweep (16 subjects
 around P1, three step forces), trains a human-forward surrogate on it, then times, in one
-process and in alternation (:mod:`surrogates.timing`):
+process and in alternation (:mod:`trunklab.surrogates.timing`):
 
 - the physics: the sweep adapter rerunning the rows (beam FE, modal Newmark, identification),
   batched as the sweep batches them, seconds per row;
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogates.timing import time_surrogate_call, time_against_physics
+from trunklab.surrogates.timing import time_surrogate_call, time_against_physics
 
 
 def _tile(columns: dict, n: int) -> dict:
@@ -33,18 +33,18 @@ def _tile(columns: dict, n: int) -> dict:
 
 
 def run(quick: bool = False) -> dict:
-    import sweeps
-    from surrogates.checkpoint import load_surrogate
-    from surrogates.data import SampleSplit, load_split
-    from surrogates.database import open_database
-    from surrogates.physics import SweepPhysics
-    from surrogates.train import train_surrogate
-    from sweeps.runner import run_sweep
+    import trunklab.sweeps
+    from trunklab.surrogates.checkpoint import load_surrogate
+    from trunklab.surrogates.data import SampleSplit, load_split
+    from trunklab.surrogates.database import open_database
+    from trunklab.surrogates.physics import SweepPhysics
+    from trunklab.surrogates.train import train_surrogate
+    from trunklab.sweeps.runner import run_sweep
 
     large_batch = 1024
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
-        definition = Path(sweeps.__file__).parent / "quickstart.toml"
+        definition = Path(trunklab.sweeps.__file__).parent / "quickstart.toml"
         db_dir = run_sweep(definition, Path(tmp) / "db", progress=False)
         sweep_s = time.perf_counter() - started
         metrics = train_surrogate(db_dir, "human-forward", Path(tmp) / "ckpt",
