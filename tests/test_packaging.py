@@ -55,10 +55,10 @@ def test_version_comes_from_the_installed_metadata():
 
 
 def test_import_is_cheap_and_every_public_name_resolves():
-    code = ("import sys, trunklab; heavy = [m for m in ('torch', 'cvxpy', 'rerun', 'dask') if m in sys.modules];"
-            "print(heavy); print(sorted(n for n in trunklab.__all__ if not hasattr(trunklab, n)))")
+    code = "import sys, trunklab; print([m for m in ('torch', 'cvxpy', 'rerun', 'dask') if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.splitlines() == ["[]", "[]"]
+    assert out.splitlines() == ["[]"]
+    assert [n for n in trunklab.__all__ if not hasattr(trunklab, n)] == []
 
 
 def test_provenance_finds_the_commit_of_the_editable_source_tree():

@@ -33,11 +33,13 @@ def _run(args) -> int:
     for warning in report.get("warnings", []):
         print(f"warning: {warning}", file=sys.stderr)
     b, w = report["baseline"], report["with_effect"]
-    line = (f"baseline error {b['error']:.4g}, held-out {b['heldout_error']:.4g}; "
+    line = (f"baseline error {_fmt(b['error'])}, held-out {_fmt(b['heldout_error'])}; "
             f"missing effect: {report['missing_effect'] or 'none'}")
     if w is not None:
-        line += (f"; with {w['effect']} = {w['strength']:.4g}: error {w['error']:.4g}, "
-                 f"held-out {w['heldout_error']:.4g}")
+        line += (f"; with {w['effect']} = {_fmt(w['strength'])}: error {_fmt(w['error'])}, "
+                 f"held-out {_fmt(w['heldout_error'])}")
+    if report.get("decision_note"):
+        line += f" ({report['decision_note']})"
     lead = report["ranking"][0] if report["ranking"] else {}
     if report["missing_effect"] is None and lead.get("detectable_strength") is not None:
         # Why say it: "none" from data too short to show a weak effect is not "none" from data
@@ -47,3 +49,8 @@ def _run(args) -> int:
     print(line)
     print(f"report: {args.out}/report.md")
     return 0
+
+
+def _fmt(value) -> str:
+    """A figure for the summary line; "n/a" where the report has none (null in report.json)."""
+    return "n/a" if value is None else f"{value:.4g}"

@@ -19,12 +19,12 @@ from trunklab.datagen.diagnosis.metrics import linear_trend
 from trunklab.datagen.diagnosis.plots import plot_residual_map, plot_signals
 
 
-def _clean(value):
+def clean_for_json(value):
     """JSON-safe: numpy scalars to floats, non-finite floats to null."""
     if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items() if not k.startswith("_")}
+        return {k: clean_for_json(v) for k, v in value.items() if not k.startswith("_")}
     if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
+        return [clean_for_json(v) for v in value]
     if isinstance(value, (np.floating, float)):
         return float(value) if math.isfinite(value) else None
     if isinstance(value, np.integer):
@@ -37,7 +37,7 @@ def _clean(value):
 def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    report = _clean(result)
+    report = clean_for_json(result)
     (out / "report.json").write_text(json.dumps(report, indent=2))
     curves = result["_curves"]
     model = result["model"]

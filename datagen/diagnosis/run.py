@@ -8,19 +8,51 @@ report.json.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from trunklab.datagen.effects import make_effect
 from trunklab.datagen.families import family
 
 
+@dataclass(frozen=True)
+class SummaryTableFile:
+    """A human summary table (seed 000's Table 2 columns), checked, to be diagnosed by
+    :mod:`trunklab.datagen.diagnosis.table_loop`."""
+
+    path: Path
+
+
 def load_human_measurements(measurements_path: str | Path):
-    """(a :class:`~trunklab.datagen.diagnosis.adapter.DiagnosisModel` of the series, loader warnings)."""
+    """(the data the human diagnosis takes, loader warnings): a
+    :class:`~trunklab.datagen.diagnosis.adapter.DiagnosisModel` of a time series, or a
+    :class:`SummaryTableFile` for a file with the summary table's columns."""
+    from trunklab.datagen.diagnosis.table_loop import is_summary_table
+
+    if is_summary_table(measurements_path):
+        from trunklab.datagen.measurements.human_table import load_human_table
+
+        frame, checks = load_human_table(measurements_path)  # its checks, before any work
+        warnings = [f"{frame.loc[i, 'subject']} at {c.force_max_N:g} N is not fitted: {'; '.join(c.failures)}"
+                    for i, c in enumerate(checks) if not c.usable]
+        return SummaryTableFile(Path(measurements_path)), warnings
     from trunklab.datagen.diagnosis.human_model import HumanDiagnosisModel
     from trunklab.datagen.measurements.human_series import load_human_series
 
     series = load_human_series(measurements_path)
     return HumanDiagnosisModel(series), list(series.warnings)
+
+
+def diagnose_human(data, add: str | None = None, progress: bool = True) -> dict:
+    """The human diagnosis of a time series (:func:`~trunklab.datagen.diagnosis.loop.run_loop`)
+    or of a summary table (:func:`~trunklab.datagen.diagnosis.table_loop.run_table`)."""
+    if isinstance(data, SummaryTableFile):
+        from trunklab.datagen.diagnosis.table_loop import run_table
+
+        return run_table(data.path, add=add, progress=progress)
+    from trunklab.datagen.diagnosis.loop import run_loop
+
+    return run_loop(data, add=add, progress=progress)
 
 
 def load_elephant_measurements(measurements_path: str | Path):
@@ -42,6 +74,7 @@ def build_adapter(model: str, measurements_path: str | Path):
 def diagnose(model: str, measurements_path: str | Path, out_dir: str | Path,
              add: str | None = None, progress: bool = True, recording: bool = True) -> dict:
     from trunklab.datagen.diagnosis.report import write_report
+    from trunklab.datagen.diagnosis.table_loop import write_table_report
 
     model_family = family(model)
     if add is not None:
@@ -50,4 +83,5 @@ def diagnose(model: str, measurements_path: str | Path, out_dir: str | Path,
     result = model_family.resolve("diagnose")(data, add=add, progress=progress)
     result["warnings"] = warnings
     result["measurements"] = Path(measurements_path).name
-    return write_report(result, out_dir, recording=recording)
+    writer = write_table_report if result.get("measurement_kind") == "summary_table" else write_report
+    return writer(result, out_dir, recording=recording)

@@ -26,7 +26,8 @@ from trunklab.datagen.diagnosis.human_batch import simulate_groups
 from trunklab.datagen.diagnosis.lockstep import fit_lockstep
 from trunklab.datagen.diagnosis.metrics import linear_trend
 from trunklab.datagen.diagnosis.threads import single_thread_blas
-from trunklab.datagen.effects import effect_names, make_effect
+from trunklab.datagen.effects import make_effect
+from trunklab.datagen.effects.base import diagnosis_candidates
 from trunklab.datagen.measurements.human_table import load_human_table
 
 SIGMA = np.array([0.03, 0.03, 0.02])  # log(d0/F), log(f_d), zeta
@@ -100,11 +101,13 @@ def _fit_all(model, rows, observed, candidates, x0):
     return base, dict(zip(names, fit_lockstep(problems, predict_all, max_iterations=20, rtol=1e-8)))
 
 
-def diagnose_table(path: str | Path, progress: bool = False) -> dict:
+def diagnose_table(path: str | Path, progress: bool = False, candidates=None) -> dict:
+    """Per subject: the linear fit and each candidate's joint refit (``candidates``: every
+    human diagnosis candidate by default)."""
     from trunklab.datagen.human import SUBJECTS
 
     frame, checks = load_human_table(path)
-    candidates = effect_names("human")
+    candidates = list(diagnosis_candidates("human") if candidates is None else candidates)
     result = {"observation_sd": dict(zip(FEATURES, SIGMA.tolist())), "subjects": {}}
     with single_thread_blas():
         for subject in sorted(frame["subject"].unique()):
@@ -128,6 +131,16 @@ def diagnose_table(path: str | Path, progress: bool = False) -> dict:
     return result
 
 
+def _as_quantities(observed: np.ndarray, model: np.ndarray, prefix: str = "linear_") -> dict:
+    """Features (log d0/F, log f_d, zeta) as the table's quantities: the table's under their
+    own names, the model's under ``prefix`` + name."""
+    table = {"compliance_mm_per_N": np.exp(observed[0]) * 1e3, "wd_Hz": np.exp(observed[1]),
+             "damping_ratio": observed[2]}
+    fitted = {"compliance_mm_per_N": np.exp(model[0]) * 1e3, "wd_Hz": np.exp(model[1]),
+              "damping_ratio": model[2]}
+    return {**{k: float(v) for k, v in table.items()}, **{prefix + k: float(v) for k, v in fitted.items()}}
+
+
 def _summaries(sub, observed, base, refits) -> dict:
     force = sub["force_max_N"].to_numpy(float)
     resid = base.residual.reshape(len(force), 3)  # in units of the observation sd
@@ -135,20 +148,19 @@ def _summaries(sub, observed, base, refits) -> dict:
     table = {
         "linear_parameters": dict(zip(base.names, map(float, base.x))),
         "linear_chi2": float(base.rss),
-        "observed_vs_linear": [
-            {"force_max_N": float(f), "compliance_mm_per_N": float(np.exp(o[0]) * 1e3),
-             "linear_compliance_mm_per_N": float(np.exp(o[0] - r[0] * SIGMA[0]) * 1e3),
-             "wd_Hz": float(np.exp(o[1])), "linear_wd_Hz": float(np.exp(o[1] - r[1] * SIGMA[1])),
-             "damping_ratio": float(o[2]), "linear_damping_ratio": float(o[2] - r[2] * SIGMA[2])}
-            for f, o, r in zip(force, observed, resid)
-        ],
+        "observed_vs_linear": [{"force_max_N": float(f), **_as_quantities(o, o - r * SIGMA)}
+                               for f, o, r in zip(force, observed, resid)],
         "residual_trend_vs_force": trends,
         "candidates": [],
     }
     for name, r in refits.items():
+        fitted = r.residual.reshape(len(force), 3)
         table["candidates"].append({
             "effect": name, "strength": r.value(name), "ci95": list(r.ci95(name)),
             "chi2": float(r.rss), "chi2_drop": float(base.rss - r.rss),
+            # the model's identified quantities with the effect, beside the table's
+            "rows": [{"force_max_N": float(f), **_as_quantities(o, o - q * SIGMA, prefix="model_")}
+                     for f, o, q in zip(force, observed, fitted)],
         })
     table["candidates"].sort(key=lambda c: c["chi2"])
     return table
