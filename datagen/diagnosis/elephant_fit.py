@@ -331,95 +331,129 @@ def fit_strengths(trials: list, problems: list[EffectProblem], starts: list[floa
     is several-fold shorter, so finishing its refit far behind was the costliest part of
     a diagnosis and decided nothing. ``race_after=None`` iterates every candidate to the end.
     """
-    m = len(problems)
-    per_problem = [list(t) for t in trials] if trials and isinstance(trials[0], (list, tuple)) else [trials] * m
-    bases = list(base) if isinstance(base, (list, tuple)) else [base] * m
-    n = len(per_problem[0])
-    if any(len(t) != n for t in per_problem) or len(per_problem) != m or len(bases) != m:
-        raise ValueError("one trial list and one baseline per candidate, all lists of one length")
-    xs = [b.numbers.copy() for b in bases] if start_numbers is None else \
-        [np.array(x, dtype=float) for x in start_numbers]
-    lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
+    race = _StrengthRace(trials, problems, base, sigma_m, start_numbers)
+    race.start(starts)
+    for iteration in range(max_iter):
+        if race_after is not None and iteration >= max(race_after, 3):
+            race.stop_the_trailing(iteration, max_iter, race_margin_chi2)
+        if not race.iterate(rtol):
+            break
+    return race.results()
 
-    def linearise_at(qs, thetas_q, xs_q, full=None):
+
+class _StrengthRace:
+    """The state of :func:`fit_strengths`: per candidate its strength, every trial's numbers,
+    the linearisation at that point, the Levenberg-Marquardt damping and mode, and the RSS
+    history the race reads. Candidates are indexed ``q`` in the order of ``problems``."""
+
+    def __init__(self, trials, problems, base, sigma_m, start_numbers):
+        m = len(problems)
+        self.per_problem = [list(t) for t in trials] if trials and isinstance(trials[0], (list, tuple)) \
+            else [trials] * m
+        self.bases = list(base) if isinstance(base, (list, tuple)) else [base] * m
+        self.n = len(self.per_problem[0])
+        if any(len(t) != self.n for t in self.per_problem) or len(self.per_problem) != m or len(self.bases) != m:
+            raise ValueError("one trial list and one baseline per candidate, all lists of one length")
+        self.problems, self.sigma_m, self.m = problems, sigma_m, m
+        self.xs = [b.numbers.copy() for b in self.bases] if start_numbers is None else \
+            [np.array(x, dtype=float) for x in start_numbers]
+        self.lin: list = [None] * m  # (centres, residual, jac, theta_col) at the current point
+        self.rss = [np.inf] * m
+        self.lam = [1e-3] * m
+        self.mode: dict = {}
+        self.done: set = set()
+        self.behind: set = set()
+        self.history: list = []
+
+    def linearise_at(self, qs, thetas_q, xs_q, full=None):
         """Rows of candidates ``qs`` at (theta, numbers); ``full[i]`` false: the point only."""
+        n, problems = self.n, self.problems
         full = [True] * len(qs) if full is None else full
         trunks = [problems[q].trunk_at(th) for q, th in zip(qs, thetas_q) for _ in range(n)]
         shifted = [(problems[q].trunk_at(th + problems[q].step_at(th)), problems[q].step_at(th)) if f else None
                    for q, th, f in zip(qs, thetas_q, full) for _ in range(n)]
         flags = [f for f in full for _ in range(n)]
-        rows_trials = [t for q in qs for t in per_problem[q]]
+        rows_trials = [t for q in qs for t in self.per_problem[q]]
         c, r, J, jt = linearise(rows_trials, trunks, np.concatenate(xs_q), shifted, flags)
         return [(c[i * n:(i + 1) * n], r[i * n:(i + 1) * n], J[i * n:(i + 1) * n], jt[i * n:(i + 1) * n])
                 for i in range(len(qs))]
 
-    # Start where the model runs: a start strength whose runs go unstable is halved.
-    thetas = [float(np.clip(s, *pb.allowed)) for pb, s in zip(problems, starts)]
-    rss = [np.inf] * m
-    for _ in range(6):
-        qs = [q for q in range(m) if not np.isfinite(rss[q])]
+    def start(self, starts) -> None:
+        """Start where the model runs: a start strength whose runs go unstable is halved."""
+        self.thetas = [float(np.clip(s, *pb.allowed)) for pb, s in zip(self.problems, starts)]
+        for _ in range(6):
+            qs = [q for q in range(self.m) if not np.isfinite(self.rss[q])]
+            if not qs:
+                break
+            for q, found in zip(qs, self.linearise_at(qs, [self.thetas[q] for q in qs], [self.xs[q] for q in qs])):
+                self.lin[q], self.rss[q] = found, sum(_sq(v) for v in found[1])
+                if not np.isfinite(self.rss[q]):
+                    self.thetas[q] *= 0.5
+                    self.xs[q] = self.bases[q].numbers.copy()
+        # As in fit_programmes: after an accepted step, propose and linearise at once; after a
+        # rejection only probe (n runs per damping, not 11 n); after an accepted probe, relinearise.
+        self.mode = {q: "step" for q in range(self.m) if np.isfinite(self.rss[q])}
+        self.history = [[v] for v in self.rss]
+
+    def stop_the_trailing(self, iteration: int, max_iter: int, margin_chi2: float) -> None:
+        """The race (see :func:`fit_strengths`): stop a candidate that cannot catch the leader."""
+        lead = int(np.argmin(self.rss))
+        for q in self.mode:
+            pace = (self.history[q][-4] - self.rss[q]) / 3.0
+            catch_up = RACE_PACE_FACTOR * max(pace, 0.0) * (max_iter - iteration)
+            if (q not in self.done and self.mode[q] != "relinearise"
+                    and self.rss[q] - catch_up > self.rss[lead] + margin_chi2 * self.sigma_m**2):
+                self.done.add(q)
+                self.behind.add(q)
+
+    def iterate(self, rtol: float) -> bool:
+        """One iteration of every candidate still fitting, in one batch; False when none is."""
+        qs = [q for q in self.mode if q not in self.done or self.mode[q] == "relinearise"]
         if not qs:
-            break
-        for q, found in zip(qs, linearise_at(qs, [thetas[q] for q in qs], [xs[q] for q in qs])):
-            lin[q], rss[q] = found, sum(_sq(v) for v in found[1])
-            if not np.isfinite(rss[q]):
-                thetas[q] *= 0.5
-                xs[q] = bases[q].numbers.copy()
-    lam = [1e-3] * m
-    # As in fit_programmes: after an accepted step, propose and linearise at once; after a
-    # rejection only probe (n runs per damping, not 11 n); after an accepted probe, relinearise.
-    mode = {q: "step" for q in range(m) if np.isfinite(rss[q])}
-    done: set = set()
-    behind: set = set()
-    history = [[v] for v in rss]
-    for iteration in range(max_iter):
-        if race_after is not None and iteration >= max(race_after, 3):
-            lead = int(np.argmin(rss))
-            for q in mode:
-                pace = (history[q][-4] - rss[q]) / 3.0
-                catch_up = RACE_PACE_FACTOR * max(pace, 0.0) * (max_iter - iteration)
-                if (q not in done and mode[q] != "relinearise"
-                        and rss[q] - catch_up > rss[lead] + race_margin_chi2 * sigma_m**2):
-                    done.add(q)
-                    behind.add(q)
-        qs = [q for q in mode if q not in done or mode[q] == "relinearise"]
-        if not qs:
-            break
+            return False
         rows = []  # (candidate, damping or None, strength, numbers)
         for q in qs:
-            if mode[q] == "relinearise":
-                rows.append((q, None, thetas[q], xs[q]))
+            if self.mode[q] == "relinearise":
+                rows.append((q, None, self.thetas[q], self.xs[q]))
                 continue
-            for lm in _dampings(mode[q], lam[q]):
-                rows.append((q, lm, *_joint_proposal(lin[q], thetas[q], xs[q], lm, problems[q].allowed)))
-        found = linearise_at([row[0] for row in rows], [row[2] for row in rows], [row[3] for row in rows],
-                             [mode[row[0]] != "probe" for row in rows])
+            for lm in _dampings(self.mode[q], self.lam[q]):
+                rows.append((q, lm, *_joint_proposal(self.lin[q], self.thetas[q], self.xs[q], lm,
+                                                     self.problems[q].allowed)))
+        found = self.linearise_at([row[0] for row in rows], [row[2] for row in rows], [row[3] for row in rows],
+                                  [self.mode[row[0]] != "probe" for row in rows])
         misfits, dampings = [sum(_sq(v) for v in f[1]) for f in found], [row[1] for row in rows]
         for q in qs:
-            mine = [i for i, row in enumerate(rows) if row[0] == q]
-            if mode[q] == "relinearise":
-                lin[q], rss[q], mode[q] = found[mine[0]], misfits[mine[0]], "step"
-                continue
-            i, new, accepted, gain, used = _judge(mine, misfits, dampings, rss[q])
-            with_jacobian = mode[q] != "probe"
-            if accepted:
-                thetas[q], xs[q], rss[q] = rows[i][2], rows[i][3], new
-                if with_jacobian:
-                    lin[q] = found[i]
-            lam[q], mode[q], finished = _after_step(accepted, gain, used, with_jacobian, rtol)
-            if finished:
-                done.add(q)
-        for q in range(m):
-            history[q].append(rss[q])
-    stale = [q for q, md in mode.items() if md == "relinearise"]
-    if stale:  # accepted probes still need their Jacobians (the interval is computed there)
-        for q, f in zip(stale, linearise_at(stale, [thetas[q] for q in stale], [xs[q] for q in stale])):
-            lin[q], rss[q] = f, sum(_sq(v) for v in f[1])
-    out = []
-    for q in range(m):
-        centres, res, jac, jt = lin[q]
-        _, info = strength_information(jac, jt)
-        sd = sigma_m / np.sqrt(info) if info > 0 else np.inf
-        fit = ProgrammeFit(xs[q], np.array([_sq(r) for r in res]), res, jac, centres)
-        out.append(StrengthFit(thetas[q], float(sd), fit, stopped_behind=q in behind))
-    return out
+            self._update(q, [i for i, row in enumerate(rows) if row[0] == q], rows, found, misfits,
+                         dampings, rtol)
+        for q in range(self.m):
+            self.history[q].append(self.rss[q])
+        return True
+
+    def _update(self, q, mine, rows, found, misfits, dampings, rtol) -> None:
+        if self.mode[q] == "relinearise":
+            self.lin[q], self.rss[q], self.mode[q] = found[mine[0]], misfits[mine[0]], "step"
+            return
+        i, new, accepted, gain, used = _judge(mine, misfits, dampings, self.rss[q])
+        with_jacobian = self.mode[q] != "probe"
+        if accepted:
+            self.thetas[q], self.xs[q], self.rss[q] = rows[i][2], rows[i][3], new
+            if with_jacobian:
+                self.lin[q] = found[i]
+        self.lam[q], self.mode[q], finished = _after_step(accepted, gain, used, with_jacobian, rtol)
+        if finished:
+            self.done.add(q)
+
+    def results(self) -> list[StrengthFit]:
+        stale = [q for q, md in self.mode.items() if md == "relinearise"]
+        if stale:  # accepted probes still need their Jacobians (the interval is computed there)
+            for q, f in zip(stale, self.linearise_at(stale, [self.thetas[q] for q in stale],
+                                                     [self.xs[q] for q in stale])):
+                self.lin[q], self.rss[q] = f, sum(_sq(v) for v in f[1])
+        out = []
+        for q in range(self.m):
+            centres, res, jac, jt = self.lin[q]
+            _, info = strength_information(jac, jt)
+            sd = self.sigma_m / np.sqrt(info) if info > 0 else np.inf
+            fit = ProgrammeFit(self.xs[q], np.array([_sq(r) for r in res]), res, jac, centres)
+            out.append(StrengthFit(self.thetas[q], float(sd), fit, stopped_behind=q in self.behind))
+        return out
