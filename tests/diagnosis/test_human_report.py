@@ -38,7 +38,7 @@ def test_diagnosis_never_opens_the_truth_file(synth_human, tmp_path, monkeypatch
     monkeypatch.undo()
     assert not [p for p in opened if p.endswith(".truth.json")]
     assert report["missing_effect"] == "quadratic_damping"
-    # The DESIGN.md contract of report.json.
+    # The report.json contract (docs/diagnosis.md, "report.json").
     written = json.loads((tmp_path / "out" / "report.json").read_text())
     assert written["model"] == "human"
     assert {"error", "heldout_error"} <= set(written["baseline"])
