@@ -72,3 +72,22 @@ def test_provenance_finds_the_commit_of_the_editable_source_tree():
     if head.returncode != 0:
         pytest.skip("the source tree is not a git checkout")
     assert git_commit() == head.stdout.strip()
+
+
+def test_every_family_names_what_is_registered_for_it():
+    """The model families are the one lookup: their surrogates are the registered ones, their
+    sweep adapters and effect bases resolve, and the CLI offers exactly the families."""
+    from trunklab.datagen.cli import build_parser
+    from trunklab.datagen.families import FAMILIES
+    from trunklab.surrogates.models.base import _BUILDERS, surrogate_names
+
+    surrogate_names()  # loads the registry
+    for name, family in FAMILIES.items():
+        assert sorted(family.surrogates) == sorted(n for n, (m, _) in _BUILDERS.items() if m == name)
+        assert family.resolve("sweep_adapter")().__class__.__name__
+        assert family.resolve("effect_base").model == name
+        assert callable(family.resolve("diagnose")) and callable(family.resolve("synthesise"))
+    parser = build_parser()
+    synth = parser._subparsers._group_actions[0].choices["synth"]
+    model = next(a for a in synth._actions if a.dest == "model")
+    assert tuple(model.choices) == tuple(FAMILIES)

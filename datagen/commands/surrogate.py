@@ -11,7 +11,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-SURROGATES = ("human-forward", "human-inverse", "elephant-forward", "elephant-inverse")
+from trunklab.datagen.families import FAMILIES
+
+# Each model family names the surrogates trained on its databases (trunklab.datagen.families).
+SURROGATES = tuple(name for f in FAMILIES.values() for name in f.surrogates)
 
 
 def register(subparsers) -> None:
