@@ -298,12 +298,18 @@ def written_keys(family_module: str) -> dict[str, set[str]]:
     family = _parse(family_module)
     functions = _functions(family)
     top = _method_keys(core, None, "assemble_report") | _method_keys(family, None, "report_keys")
-    for node in ast.walk(run):
-        if isinstance(node, ast.Assign):
-            for target in node.targets:
-                if isinstance(target, ast.Subscript) and isinstance(target.value, ast.Name) \
-                        and target.value.id == "result" and isinstance(target.slice, ast.Constant):
-                    top.add(target.slice.value)
+    # Entries added to the report after the core: run.diagnose's, and the human loop's steps
+    # (stepwise.py, called from loop.run_loop).
+    added = [(run, "result")] + ([(_parse("datagen/diagnosis/stepwise.py"), "report")]
+                                 if family_module.endswith("/loop.py") else [])
+    for tree, name in added:
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Assign):
+                for target in node.targets:
+                    if isinstance(target, ast.Subscript) and isinstance(target.value, ast.Name) \
+                            and target.value.id == name and isinstance(target.slice, ast.Constant) \
+                            and target.slice.value not in ("missing_effect", "with_effect", "_curves"):
+                        top.add(target.slice.value)
     ranking = _method_keys(outcome, "CandidateOutcome", "to_json") | _method_keys(family, None, "candidate_fields")
     with_effect = _method_keys(outcome, "WithEffect", "to_json")
     baseline = set()

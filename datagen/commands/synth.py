@@ -1,4 +1,4 @@
-"""``trunklab synth human|elephant --hidden EFFECT=STRENGTH|none [--noise ...] --seed S --out FILE [--effects MODULE_OR_FILE]``.
+"""``trunklab synth human|elephant --hidden EFFECT=STRENGTH|none [--hidden ...] [--noise ...] --seed S --out FILE [--effects MODULE_OR_FILE]``.
 
 Writes synthetic measurements to FILE (.csv or .parquet) and the truth to
 ``<stem>.truth.json`` beside it. ``--noise`` is a scale factor on the documented realistic
@@ -14,7 +14,8 @@ from trunklab.datagen.families import family_names
 def register(subparsers) -> None:
     parser = subparsers.add_parser("synth", help="synthetic measurements with a hidden effect")
     parser.add_argument("model", choices=family_names())
-    parser.add_argument("--hidden", required=True, help="EFFECT=STRENGTH or none")
+    parser.add_argument("--hidden", required=True, action="append",
+                        help="EFFECT=STRENGTH or none; repeat it to plant several effects together")
     parser.add_argument("--noise", default=None,
                         help="scale of the realistic noise, or laser_mm=..,load_cell_N=..,marker_mm=..")
     parser.add_argument("--seed", type=int, required=True)

@@ -59,7 +59,10 @@ def simulate_groups(anthropometry, X, effects, strengths, forces, dt_s) -> np.nd
     forces = np.atleast_2d(np.asarray(forces, float))
     G, (T, n_t) = len(X), forces.shape
     rows = [modal_rows(anthropometry, x) for x in X]
-    active = [g for g in range(G) if effects[g] is not None and strengths[g] != 0.0]
+    # An effect at strength 0 is the baseline, and takes the exact linear filter, unless its
+    # class acts even there (a stepwise diagnosis's accepted effects: effects.human.with_accepted).
+    active = [g for g in range(G) if effects[g] is not None
+              and (strengths[g] != 0.0 or getattr(effects[g], "always_active", False))]
     out = np.zeros((G, T, n_t))
     for g in range(G):
         if g not in active:

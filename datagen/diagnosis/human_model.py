@@ -21,6 +21,8 @@ strength is pushed up). The displacement is fitted as measured.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from trunklab.datagen.diagnosis.human_batch import simulate_groups
@@ -28,6 +30,7 @@ from trunklab.datagen.diagnosis.human_localise import localise_human
 from trunklab.datagen.diagnosis.metrics import noise_sd_from_differences
 from trunklab.datagen.effects import make_effect
 from trunklab.datagen.effects.base import diagnosis_candidates
+from trunklab.datagen.effects.human import with_accepted
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.measurements.human_series import HumanSeries
 
@@ -64,6 +67,7 @@ class HumanDiagnosisModel:
         self.anthropometry = Anthropometry(age_y=first.age_y, mass_kg=first.mass_kg,
                                            height_cm=first.height_cm).validate()
         self.candidates = tuple(candidates or diagnosis_candidates("human"))
+        self.accepted: tuple[tuple[str, float], ...] = ()  # (effect, fixed strength), in order
         self.unit_labels = tuple(f"{t.trial} ({t.force_max_N:g} N)" for t in self.trials)
         self.sigma = float(np.median([noise_sd_from_differences(t.displacement_m)
                                       for t in self.trials]))
@@ -95,7 +99,7 @@ class HumanDiagnosisModel:
         """One batched model pass for several (effect, base rows (B, 3), strengths (B,))."""
         X, classes, strengths, sizes = [], [], [], []
         for effect, base_x, theta in requests:
-            cls = None if effect is None else type(make_effect(effect, 0.0))
+            cls = self.effect_class(effect)
             X.append(np.atleast_2d(base_x))
             classes += [cls] * len(X[-1])
             strengths.append(np.broadcast_to(np.asarray(theta, float), (len(X[-1]),)))
@@ -106,6 +110,26 @@ class HumanDiagnosisModel:
         flat = np.concatenate([disp[:, k, : self.trials[i].n_samples] for k, i in enumerate(units)],
                               axis=1)
         return np.split(flat, np.cumsum(sizes)[:-1])
+
+    def effect_class(self, effect: str | None):
+        """The class simulated for ``effect`` (None: the baseline), with the effects a
+        stepwise diagnosis accepted so far at their fixed strengths."""
+        cls = None if effect is None else type(make_effect(effect, 0.0))
+        if not self.accepted:
+            return cls
+        fixed = tuple((type(make_effect(name, 0.0)), float(s)) for name, s in self.accepted)
+        return with_accepted(fixed, cls)
+
+    def with_accepted(self, effect: str, strength: float, base_x0=None) -> "HumanDiagnosisModel":
+        """The same data with ``effect`` at ``strength`` in the model: the next step's
+        baseline (started at ``base_x0``, e.g. the last step's parameters with the effect),
+        whose candidates are the others."""
+        step = copy.copy(self)
+        step.accepted = self.accepted + ((effect, float(strength)),)
+        step.candidates = tuple(c for c in self.candidates if c != effect)
+        if base_x0 is not None:
+            step.base_x0 = np.asarray(base_x0, dtype=float)
+        return step
 
     def localise(self, units, residual):
         return localise_human([self.trials[i] for i in units], residual, self.sigma)

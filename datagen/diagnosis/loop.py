@@ -72,9 +72,16 @@ def robust_stderr(result, name: str, blocks: list[slice]) -> float:
     return float(max(result.stderr[i], block_robust_stderr(result, blocks)[i]))
 
 
-def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = True) -> dict:
+def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = True,
+             max_steps: int | None = None) -> dict:
+    """The diagnosis, then the next missing effect with the first in the model, and so on,
+    up to ``max_steps`` accepted effects (:mod:`trunklab.datagen.diagnosis.stepwise`)."""
+    from trunklab.datagen.diagnosis.stepwise import MAX_STEPS, stepwise
+
     with single_thread_blas():
-        return run_diagnosis(HumanDiagnosis(adapter), add, progress)
+        report = run_diagnosis(HumanDiagnosis(adapter), add, progress)
+        return stepwise(report, adapter, lambda step: run_diagnosis(HumanDiagnosis(step), None, progress),
+                        MAX_STEPS if max_steps is None else max_steps)
 
 
 class HumanDiagnosis:

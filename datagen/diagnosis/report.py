@@ -45,8 +45,55 @@ def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> d
     plot_residual_map(curves, out / "residual_map.png", f"{model}: where the baseline misses")
     if recording:
         _write_recording(result, out / "diagnosis.rrd")
-    (out / "report.md").write_text(render_markdown(report))
+    markdown = render_markdown(report)
+    if report.get("missing_effects"):
+        plot_error_steps(report, out / "error_steps.png")
+        markdown += steps_markdown(report)
+    (out / "report.md").write_text(markdown)
     return report
+
+
+def _error_steps(report: dict) -> list[tuple[str, float]]:
+    """(label, held-out error) of the baseline, after each accepted effect, and after the
+    joint refit where there is one: the falling curve of a stepwise diagnosis."""
+    steps = report["missing_effects"]
+    points = [("baseline", steps[0]["heldout_error_before"])]
+    points += [(f"+ {m['effect']}", m["heldout_error"]) for m in steps]
+    joint = report.get("steps", [{}])[-1].get("heldout_error_joint")
+    if joint is not None:
+        points.append(("joint refit", joint))
+    return points
+
+
+def steps_markdown(report: dict) -> str:
+    lines = ["", "## Missing effects, step by step", "",
+             "| step | effect | strength | 95 % interval | held-out error before | after |", "|---|---|---|---|---|---|"]
+    for k, m in enumerate(report["missing_effects"], 1):
+        lines.append(f"| {k} | {m['effect']}{' (on probation)' if m.get('on_probation') else ''} | "
+                     f"{_fmt(m['strength'])} | [{_fmt(m['ci95'][0])}, {_fmt(m['ci95'][1])}] | "
+                     f"{_fmt(m['heldout_error_before'])} | {_fmt(m['heldout_error'])} |")
+    points = _error_steps(report)
+    lines += ["", "Held-out error: " + " -> ".join(f"{label} {_fmt(e)}" for label, e in points)
+              + " (error_steps.png).", ""]
+    return "\n".join(lines)
+
+
+def plot_error_steps(report: dict, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    points = _error_steps(report)
+    fig, ax = plt.subplots(figsize=(5.5, 3.0))
+    ax.plot(range(len(points)), [e for _, e in points], "o-", color="tab:green")
+    ax.set_xticks(range(len(points)), [label for label, _ in points], fontsize=8)
+    ax.set_ylabel("held-out error (relative RMS)", fontsize=8)
+    ax.set_title(f"{report['model']}: the held-out error after each accepted effect", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _per_unit_error(curves: list[dict]) -> np.ndarray:

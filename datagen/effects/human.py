@@ -29,6 +29,7 @@ Strength scales, chosen so that a ``typical`` strength changes a 90–120 N step
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import ClassVar
 
 import numpy as np
@@ -126,3 +127,30 @@ class CoulombFriction(HumanEffect):
         tanh = np.tanh(x)
         d_dv = strength * (1.0 - tanh * tanh) / self.regularisation_velocity_m_per_s
         return strength * tanh, np.zeros_like(x), d_dv
+
+
+@lru_cache(maxsize=256)
+def with_accepted(accepted: tuple[tuple[type, float], ...], candidate: type | None) -> type:
+    """The effect class a stepwise diagnosis refits once ``accepted`` effects are in the
+    model: their forces at their fixed strengths plus ``candidate`` at the strength it is
+    given (None: the accepted effects alone, the new baseline). Its rows are simulated
+    through the nonlinear step even at candidate strength 0 (``always_active``), because the
+    accepted effects act there; it is not registered."""
+    name = candidate.name if candidate is not None else "+".join(c.name for c, _ in accepted)
+
+    @dataclass(frozen=True)
+    class WithAccepted(HumanEffect, register=False):
+        always_active: ClassVar[bool] = True
+
+        def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s, context):
+            parts = [cls(0.0).force_with_derivatives(s, displacement_m, velocity_m_per_s, context)
+                     for cls, s in accepted]
+            if candidate is not None:
+                parts.append(candidate(0.0).force_with_derivatives(strength, displacement_m,
+                                                                   velocity_m_per_s, context))
+            return tuple(sum(p[j] for p in parts) for j in range(3))
+
+    WithAccepted.name = name
+    if candidate is not None:
+        WithAccepted.allowed, WithAccepted.typical = candidate.allowed, candidate.typical
+    return WithAccepted

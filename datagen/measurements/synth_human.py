@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.effects import Effect
+from trunklab.datagen.measurements.hidden import as_effects, truth_fields
 from trunklab.datagen.measurements.noise import NoiseModel
 
 
@@ -45,7 +46,7 @@ def push_release_force(protocol: HumanProtocol, force_max_N: float) -> tuple[np.
 
 
 def synthesize_human(
-    hidden: Effect | None,
+    hidden: "Effect | tuple[Effect, ...] | None",
     noise: NoiseModel,
     seed: int,
     subject: str = "P1",
@@ -62,7 +63,8 @@ def synthesize_human(
     rng = np.random.default_rng(seed)
     anthropometry = SUBJECTS[subject]
     params = calibrated_parameters(subject) if params is None else params
-    trunk = HumanTrunk(anthropometry, params, effects=() if hidden is None else (hidden,))
+    effects = as_effects(hidden)
+    trunk = HumanTrunk(anthropometry, params, effects=effects)
     forces = []
     for level in protocol.force_levels_N:
         t, force = push_release_force(protocol, level)
@@ -82,9 +84,7 @@ def synthesize_human(
         }))
     truth = {
         "model": "human", "subject": subject, "seed": seed,
-        "hidden": "none" if hidden is None else f"{hidden.name}={hidden.strength:g}",
-        "hidden_effect": None if hidden is None else hidden.name,
-        "strength": 0.0 if hidden is None else hidden.strength,
+        **truth_fields(effects),
         "parameters": {"stiffness_scale": params.stiffness_scale, "mass_scale": params.mass_scale,
                        "damping_ratio": params.damping_ratio},
         "noise": noise.as_dict(),

@@ -24,13 +24,19 @@ def truth_path(out: str | Path) -> Path:
     return out.with_name(out.stem + ".truth.json")
 
 
-def synthesize(model: str, hidden: str | Effect | None, noise: str | NoiseModel | None,
+def synthesize(model: str, hidden, noise: str | NoiseModel | None,
                seed: int, out: str | Path, **options) -> Path:
     out = Path(out)
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise InputError(f"--out {out.name}: expected a .csv or .parquet file name")
     model_family = family(model)
-    effect = parse_effect_spec(hidden, model=model) if isinstance(hidden, str) else hidden
+    # One spec, an effect, or several (each NAME=S or an effect): several are planted together.
+    specs = hidden if isinstance(hidden, (list, tuple)) else [hidden]
+    effects = [parse_effect_spec(h, model=model) if isinstance(h, str) else h for h in specs]
+    effects = tuple(e for e in effects if e is not None)
+    if len({e.name for e in effects}) < len(effects):
+        raise InputError("--hidden: each effect once")
+    effect = effects[0] if len(effects) == 1 else (effects or None)
     noise_model = noise if isinstance(noise, NoiseModel) else parse_noise(noise)
     frame, truth = model_family.resolve("synthesise")(effect, noise_model, seed, **options)
     _write_frame(frame, out)

@@ -27,8 +27,10 @@ CASES = [
 
 
 def diagnose_file(path):
+    # One step: these cases plant one effect each and judge the first step's decision;
+    # tests/diagnosis/test_stepwise.py runs the steps after it.
     adapter, _ = build_adapter("human", path)
-    return run_loop(adapter, progress=False)
+    return run_loop(adapter, progress=False, max_steps=1)
 
 
 @pytest.mark.parametrize("effect, strength, noise", CASES)

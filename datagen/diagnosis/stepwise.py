@@ -1,0 +1,136 @@
+"""Several missing effects, one after another: the human diagnosis run stepwise.
+
+Contract: :func:`stepwise(report, adapter, run, max_steps)` takes the first diagnosis's
+report and its adapter. While the last step found a missing effect (at most ``max_steps``,
+:data:`MAX_STEPS` by default), it puts that effect into the model at its fitted strength
+(:meth:`~trunklab.datagen.diagnosis.human_model.HumanDiagnosisModel.with_accepted`) and runs
+the whole diagnosis again (``run(adapter) -> report``): the baseline parameters are refitted
+with the accepted effects in, and every remaining candidate is screened, refitted and judged
+on the held-out levels against that baseline by the same rule. It adds to the first report
+``missing_effects`` (the accepted effects in order, each with its strength, interval, and the
+errors before and after it, so the held-out error falls step by step) and ``steps`` (one
+entry per diagnosis run, the last the one that accepted nothing). ``missing_effect`` is the
+first of ``missing_effects``.
+
+Two effects of similar size: neither alone removes half of the held-out misfit beyond noise,
+so the rule rejects both at the first step. The first step therefore also takes, on
+probation, the leading candidate that passes every other part of the rule (a held-out chi^2
+drop of at least 25, a physical strength, an interval excluding 0). The effects accepted
+after it are judged by the whole rule against the model with it, and the set is kept only
+if together they pass the whole rule against the first baseline
+(:func:`~trunklab.datagen.diagnosis.decide.decide` on the first and last held-out misfits);
+otherwise nothing is reported. Where the first step accepted its effect outright, the report's
+``with_effect`` is that step's; on probation it is the next step's baseline (the model with
+the effect in, its parameters refitted).
+
+Each step refits its own effect with the earlier ones fixed, so an earlier strength keeps
+what it absorbed of the later effects while it was alone. Where two or more are accepted,
+one round of backfitting follows: each accepted effect is refitted once more, with the
+others fixed at their latest strengths and the baseline parameters free
+(``strength`` is then that refit's, ``strength_alone`` the step's own); the last refit's
+held-out error is ``heldout_error_joint`` of the report's ``steps``.
+"""
+
+from __future__ import annotations
+
+from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP, decide, estimate_reasons
+from trunklab.datagen.effects import make_effect
+
+MAX_STEPS = 3
+
+
+def _step_entry(report: dict, effect: str, accepted_before: list, on_probation: bool) -> dict:
+    row = next(r for r in report["ranking"] if r["effect"] == effect)
+    return {"effect": effect, "strength": row["strength"], "ci95": list(row["ci95"]),
+            "error": row["error"], "heldout_error": row["heldout_error"],
+            "error_before": report["baseline"]["error"],
+            "heldout_error_before": report["baseline"]["heldout_error"],
+            "heldout_chi2_drop": row["heldout_chi2_drop"], "accepted_before": accepted_before,
+            "on_probation": on_probation}
+
+
+def _on_probation(report: dict) -> str | None:
+    """The leading candidate that fails only the share of the misfit it explains."""
+    for row in report["ranking"]:
+        allowed = type(make_effect(row["effect"], 0.0)).allowed
+        if (row["heldout_chi2_drop"] is not None and row["heldout_chi2_drop"] >= MIN_HELDOUT_CHI2_DROP
+                and not estimate_reasons(row["strength"], row["ci95"], allowed)):
+            return row["effect"]
+    return None
+
+
+def _jointly_material(report: dict, adapter, last: dict, final_heldout_error: float) -> bool:
+    """The whole rule on the set: the first baseline's held-out misfit against the last model's."""
+    _, held = adapter.split()
+    data = adapter.data(held)
+    scale = float(data @ data)
+    rss_first = report["baseline"]["heldout_error"] ** 2 * scale
+    rss_last = final_heldout_error**2 * scale
+    allowed = type(make_effect(last["effect"], 0.0)).allowed
+    return decide(rss_first, rss_last, data.size, adapter.sigma, last["strength"],
+                  tuple(last["ci95"]), allowed).accepted
+
+
+def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
+    accepted, steps, stage, current, after_first = [], [], report, adapter, None
+    while True:
+        effect, probation = stage["missing_effect"], False
+        if effect is None and stage is report:
+            effect, probation = _on_probation(stage), True
+        steps.append({"accepted_before": [a["effect"] for a in accepted],
+                      "baseline_heldout_error": stage["baseline"]["heldout_error"],
+                      "missing_effect": effect, "on_probation": probation and effect is not None})
+        if effect is None or len(accepted) >= max_steps:
+            break
+        accepted.append(_step_entry(stage, effect, [a["effect"] for a in accepted], probation))
+        w = stage["with_effect"]
+        base_x = [w["parameters"][n] for n in adapter.base_names] if w is not None and w["effect"] == effect else None
+        current = current.with_accepted(effect, accepted[-1]["strength"], base_x)
+        if not current.candidates:
+            break
+        stage = run(current)
+        after_first = stage if after_first is None else after_first
+    if len(accepted) >= 2:
+        _backfit(accepted, adapter, run, steps)
+    if accepted and accepted[0]["on_probation"]:
+        final = steps[-1].get("heldout_error_joint", accepted[-1]["heldout_error"])
+        if len(accepted) < 2 or not _jointly_material(report, adapter, accepted[-1], final):
+            accepted = []  # the probation failed: the set does not pass the rule as a whole
+        else:
+            _promote(report, accepted[0], after_first)
+    report["missing_effects"] = accepted
+    report["steps"] = steps
+    return report
+
+
+def _backfit(accepted: list[dict], adapter, run, steps: list[dict]) -> None:
+    """One round: each accepted effect refitted with the others fixed (module docstring)."""
+    strengths = {a["effect"]: a["strength"] for a in accepted}
+    last = None
+    for entry in accepted:
+        others = adapter
+        for a in accepted:
+            if a is not entry:
+                others = others.with_accepted(a["effect"], strengths[a["effect"]])
+        others.candidates = (entry["effect"],)
+        last = run(others)
+        row = next(r for r in last["ranking"] if r["effect"] == entry["effect"])
+        entry["strength_alone"], entry["ci95_alone"] = entry["strength"], entry["ci95"]
+        entry["strength"], entry["ci95"] = row["strength"], list(row["ci95"])
+        strengths[entry["effect"]] = row["strength"]
+        steps[-1]["heldout_error_joint"] = row["heldout_error"]
+
+
+def _promote(report: dict, first: dict, after_first: dict) -> None:
+    """The first step's report, with the effect taken on probation reported: its with_effect
+    is the next step's baseline (the model with the effect in)."""
+    b = after_first["baseline"]
+    report["missing_effect"] = first["effect"]
+    report["with_effect"] = {
+        "effect": first["effect"], "strength": first["strength"], "ci95": first["ci95"],
+        "error": b["error"], "chi2_per_dof": b["chi2_per_dof"], "rss_m2": b["rss_m2"],
+        "heldout_error": b["heldout_error"], "heldout_chi2_per_dof": b["heldout_chi2_per_dof"],
+        "parameters": {**b["parameters"], first["effect"]: first["strength"]}, "accepted": True,
+        "added_by_user": False, "localise": b["localise"], "aicc": b.get("aicc"),
+    }
+    report["_curves"]["with_effect"] = after_first["_curves"]["baseline"]
