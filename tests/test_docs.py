@@ -300,8 +300,8 @@ def written_keys(family_module: str) -> dict[str, set[str]]:
     top = _method_keys(core, None, "assemble_report") | _method_keys(family, None, "report_keys")
     # Entries added to the report after the core: run.diagnose's, and the human loop's steps
     # (stepwise.py, called from loop.run_loop).
-    added = [(run, "result")] + ([(_parse("datagen/diagnosis/stepwise.py"), "report")]
-                                 if family_module.endswith("/loop.py") else [])
+    added = [(run, "result"), (family, "report")] + ([(_parse("datagen/diagnosis/stepwise.py"), "report")]
+                                                     if family_module.endswith("/loop.py") else [])
     for tree, name in added:
         for node in ast.walk(tree):
             if isinstance(node, ast.Assign):

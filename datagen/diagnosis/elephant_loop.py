@@ -58,6 +58,7 @@ from trunklab.datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossval
 from trunklab.datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches
 from trunklab.datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
 from trunklab.datagen.diagnosis.outcome import HeldoutFigures, WithEffect
+from trunklab.datagen.diagnosis.stepwise import step_entry
 from trunklab.datagen.diagnosis.threads import single_thread_blas
 from trunklab.datagen.effects import make_effect
 from trunklab.datagen.effects.base import diagnosis_candidates
@@ -175,7 +176,12 @@ def run_elephant_loop(backbone, add: str | None = None, progress: bool = True,
                       workers: int | None = None) -> dict:
     trials = measured_trials(backbone)
     with single_thread_blas(), parallel_reaches(workers if workers else min(2, os.cpu_count() or 1)):
-        return run_diagnosis(ElephantDiagnosis(trials), add, progress)
+        report = run_diagnosis(ElephantDiagnosis(trials), add, progress)
+    # One effect at most: the elephant diagnosis is not run step by step (each step would be
+    # a whole refit of every reach's programme); the list has the human report's shape.
+    missing = report["missing_effect"]
+    report["missing_effects"] = [] if missing is None else [step_entry(report, missing, [], False)]
+    return report
 
 
 class ElephantDiagnosis:

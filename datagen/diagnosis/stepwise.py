@@ -39,7 +39,7 @@ from trunklab.datagen.effects import make_effect
 MAX_STEPS = 3
 
 
-def _step_entry(report: dict, effect: str, accepted_before: list, on_probation: bool) -> dict:
+def step_entry(report: dict, effect: str, accepted_before: list, on_probation: bool) -> dict:
     row = next(r for r in report["ranking"] if r["effect"] == effect)
     return {"effect": effect, "strength": row["strength"], "ci95": list(row["ci95"]),
             "error": row["error"], "heldout_error": row["heldout_error"],
@@ -82,7 +82,7 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
                       "missing_effect": effect, "on_probation": probation and effect is not None})
         if effect is None or len(accepted) >= max_steps:
             break
-        accepted.append(_step_entry(stage, effect, [a["effect"] for a in accepted], probation))
+        accepted.append(step_entry(stage, effect, [a["effect"] for a in accepted], probation))
         w = stage["with_effect"]
         base_x = [w["parameters"][n] for n in adapter.base_names] if w is not None and w["effect"] == effect else None
         current = current.with_accepted(effect, accepted[-1]["strength"], base_x)
