@@ -17,6 +17,8 @@ limit); ``--json OUT``.
 
 from __future__ import annotations
 
+from trunklab.datagen.diagnosis.report import print_scorecard
+
 import argparse
 import json
 import tempfile
@@ -95,12 +97,7 @@ def main(argv=None) -> int:
     if args.strengths and args.only not in STRENGTHS:
         parser.error("--strengths needs --only EFFECT (an elephant effect)")
     strengths = tuple(float(v) for v in args.strengths.split(",")) if args.strengths else None
-    result = run(args.trials, args.short, args.only, strengths)
-    summary = {k: v for k, v in result.items() if k != "cases"}
-    print(json.dumps(summary, indent=2))
-    if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2))
-    return 0
+    return print_scorecard(run(args.trials, args.short, args.only, strengths), args.json)
 
 
 if __name__ == "__main__":

@@ -34,6 +34,14 @@ def clean_for_json(value):
     return value
 
 
+def print_scorecard(figures: dict, json_path: str | None) -> int:
+    """A scorecard's summary (every figure but the cases) on stdout; all of it in ``json_path``."""
+    print(json.dumps({k: v for k, v in figures.items() if k != "cases"}, indent=2))
+    if json_path:
+        Path(json_path).write_text(json.dumps(figures, indent=2))
+    return 0
+
+
 def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -12,8 +12,9 @@ the quick one (three levels, 1 s at 1 kHz); ``--json OUT`` writes the figures.
 
 from __future__ import annotations
 
+from trunklab.datagen.diagnosis.report import print_scorecard
+
 import argparse
-import json
 import tempfile
 from pathlib import Path
 
@@ -110,12 +111,7 @@ def main(argv=None) -> int:
     parser.add_argument("--full", action="store_true", help="2 s at 2 kHz, five force levels")
     parser.add_argument("--json", default=None, help="write the figures here")
     args = parser.parse_args(argv)
-    figures = run(full=args.full)
-    summary = {k: v for k, v in figures.items() if k != "cases"}
-    print(json.dumps(summary, indent=2))
-    if args.json:
-        Path(args.json).write_text(json.dumps(figures, indent=2))
-    return 0
+    return print_scorecard(run(full=args.full), args.json)
 
 
 if __name__ == "__main__":

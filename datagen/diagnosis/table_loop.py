@@ -28,7 +28,7 @@ import numpy as np
 from trunklab.datagen.diagnosis.core import assemble_report, choose, delta_aicc, rank
 from trunklab.datagen.diagnosis.decide import Decision, interval95
 from trunklab.datagen.diagnosis.outcome import CandidateOutcome, WithEffect
-from trunklab.datagen.diagnosis.table2 import FEATURES, SIGMA, diagnose_table
+from trunklab.datagen.diagnosis.table2 import diagnose_table
 from trunklab.datagen.effects.base import diagnosis_candidates
 from trunklab.datagen.measurements.schemas import HUMAN_SERIES, HUMAN_TABLE
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from trunklab.datagen.effects import Effect, parse_effect_spec
+from trunklab.datagen.effects import parse_effect_spec
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.families import family
 from trunklab.datagen.measurements.noise import NoiseModel, parse_noise
