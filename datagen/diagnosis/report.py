@@ -134,6 +134,7 @@ def _write_recording(result: dict, path: Path) -> None:
         ranking=[(r["effect"], r["score"]) for r in result["ranking"]],
         channel_names=[c["label"] for c in before],
         units=before[0].get("plot_unit", ""),
+        error_steps=_error_steps(result) if result.get("missing_effects") else (),
     )
 
 

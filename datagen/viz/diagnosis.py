@@ -16,11 +16,15 @@ Contract::
   per segment (relative RMS per trunk section, force level or trial).
 - ``error_before``/``error_after``: the headline relative RMS errors; ``ranking``: pairs
   ``(effect_name, score)``, best first.
+- ``error_steps``: pairs ``(label, held-out error)`` of a stepwise diagnosis (the baseline,
+  then after each accepted effect), or empty.
 
 Entities: ``diagnosis/<model>/signals/<channel>/{measured,before,after}`` (scalars on ``t``),
 ``diagnosis/<model>/residual_by_segment/{before,after}`` (bar charts, labels in a static
 ``AnyValues``), ``diagnosis/<model>/summary`` (a markdown text document) and
-``diagnosis/<model>/errors`` (``AnyValues``).
+``diagnosis/<model>/errors`` (``AnyValues``) and, for a stepwise diagnosis,
+``diagnosis/<model>/heldout_error_by_step`` (scalars on the ``step`` sequence, labels in a
+static ``AnyValues``).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ import numpy as np
 import rerun as rr
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.viz.series import entity_name, log_scalar_series
+from trunklab.datagen.viz.series import entity_name, log_indexed_series, log_scalar_series
 
 _SERIES_COLORS = {"measured": [40, 40, 40], "before": [214, 39, 40], "after": [44, 160, 44]}
 
@@ -74,6 +78,7 @@ def log_diagnosis(
     ranking: Sequence[tuple[str, float]] = (),
     channel_names: Sequence[str] | None = None,
     units: str = "",
+    error_steps: Sequence[tuple[str, float]] = (),
 ) -> Path | None:
     """Log one diagnosis (see the module docstring)."""
     if not isinstance(target, rr.RecordingStream):
@@ -87,6 +92,7 @@ def log_diagnosis(
             segment_labels=segment_labels, residual_before=residual_before,
             residual_after=residual_after, error_before=error_before, error_after=error_after,
             effect=effect, ranking=ranking, channel_names=channel_names, units=units,
+            error_steps=error_steps,
         )
         close_recording(stream)
         return path
@@ -123,6 +129,12 @@ def log_diagnosis(
                    rr.BarChart(residual, color=_SERIES_COLORS[kind]), static=True)
         stream.log(f"{root}/residual_by_segment/{kind}", rr.AnyValues(segment_labels=labels), static=True)
 
+    if error_steps:
+        # The held-out error after each accepted effect, on a "step" sequence (0: the baseline).
+        log_indexed_series(stream, f"{root}/heldout_error_by_step", "step", np.arange(len(error_steps)),
+                           np.array([e for _, e in error_steps], dtype=float), name="held-out error")
+        stream.log(f"{root}/heldout_error_by_step", rr.AnyValues(
+            step_labels=[label for label, _ in error_steps]), static=True)
     stream.log(f"{root}/errors", rr.AnyValues(
         error_before=float(error_before),
         error_after=float("nan") if error_after is None else float(error_after),

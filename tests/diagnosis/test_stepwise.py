@@ -1,5 +1,6 @@
 """Two effects planted together are found one after the other, and the held-out error falls
-at each step; one planted effect stops the search after it (no second effect invented)."""
+at each step; one planted effect stops the search after it (no second effect invented), and
+the report and the recording show the error falling."""
 
 from __future__ import annotations
 
@@ -45,8 +46,20 @@ def test_two_planted_effects_are_accepted_in_turn_and_the_error_falls(synth_step
     assert [s["missing_effect"] for s in report["steps"]][-1] is None  # the last step found nothing
 
 
-def test_one_planted_effect_stops_the_search_after_it(synth_steps):
-    adapter, _ = build_adapter("human", synth_steps("quadratic_damping=800", seed=8))
-    report = run_loop(adapter, progress=False)
-    assert [m["effect"] for m in report["missing_effects"]] == ["quadratic_damping"]
+def test_one_effect_stops_the_search_and_the_report_shows_the_error_falling(synth_steps, tmp_path):
+    """One planted effect: the step after it accepts nothing (no second effect invented).
+    Written by the command's writer: report.md's step table, error_steps.png, and the
+    held-out error by step in the recording, read back."""
+    from trunklab.datagen.diagnosis.report import write_report
+    from trunklab.datagen.viz.readback import read_rrd, scalar_values
+
+    adapter, _ = build_adapter("human", synth_steps("coulomb_friction=15", seed=9))
+    report = write_report(run_loop(adapter, progress=False), tmp_path / "out")
+    assert [m["effect"] for m in report["missing_effects"]] == ["coulomb_friction"]
     assert len(report["steps"]) == 2 and report["steps"][1]["missing_effect"] is None
+    assert "## Missing effects, step by step" in (tmp_path / "out" / "report.md").read_text()
+    assert (tmp_path / "out" / "error_steps.png").stat().st_size > 0
+    steps = scalar_values(read_rrd(tmp_path / "out" / "diagnosis.rrd")["/diagnosis/human/heldout_error_by_step"])
+    first = report["missing_effects"][0]
+    assert steps.tolist() == pytest.approx([first["heldout_error_before"], first["heldout_error"]])
+    assert steps[1] < steps[0]
