@@ -75,19 +75,19 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
     accepted, steps, stage, current, after_first = [], [], report, adapter, None
     while True:
         effect, probation = stage["missing_effect"], False
-        if effect is None and stage is report:
+        if effect is None and stage is report and max_steps > 1:
             effect, probation = _on_probation(stage), True
         steps.append({"accepted_before": [a["effect"] for a in accepted],
                       "baseline_heldout_error": stage["baseline"]["heldout_error"],
                       "missing_effect": effect, "on_probation": probation and effect is not None})
-        if effect is None or len(accepted) >= max_steps:
+        if effect is None:
             break
         accepted.append(step_entry(stage, effect, [a["effect"] for a in accepted], probation))
         w = stage["with_effect"]
         base_x = [w["parameters"][n] for n in adapter.base_names] if w is not None and w["effect"] == effect else None
         current = current.with_accepted(effect, accepted[-1]["strength"], base_x)
-        if not current.candidates:
-            break
+        if not current.candidates or len(accepted) >= max_steps:
+            break  # nothing left to try, or as many effects as asked for
         stage = run(current)
         after_first = stage if after_first is None else after_first
     if len(accepted) >= 2:
