@@ -126,6 +126,8 @@ def _promote(report: dict, first: dict, after_first: dict) -> None:
     is the next step's baseline (the model with the effect in)."""
     b = after_first["baseline"]
     report["missing_effect"] = first["effect"]
+    if report["with_effect"] is not None and report["with_effect"].get("added_by_user"):
+        return  # the user's --add effect keeps the with_effect entry
     report["with_effect"] = {
         "effect": first["effect"], "strength": first["strength"], "ci95": first["ci95"],
         "error": b["error"], "chi2_per_dof": b["chi2_per_dof"], "rss_m2": b["rss_m2"],
