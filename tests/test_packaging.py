@@ -80,11 +80,12 @@ def test_every_family_names_what_is_registered_for_it():
     from trunklab.datagen.cli import build_parser
     from trunklab.datagen.families import FAMILIES
     from trunklab.surrogates.models.base import _BUILDERS, surrogate_names
+    from trunklab.sweeps.adapters import Adapter
 
     surrogate_names()  # loads the registry
     for name, family in FAMILIES.items():
         assert sorted(family.surrogates) == sorted(n for n, (m, _) in _BUILDERS.items() if m == name)
-        assert family.resolve("sweep_adapter")().__class__.__name__
+        assert isinstance(family.resolve("sweep_adapter")(), Adapter)
         assert family.resolve("effect_base").model == name
         assert callable(family.resolve("diagnose")) and callable(family.resolve("synthesise"))
     parser = build_parser()

@@ -26,6 +26,7 @@ def _run(args) -> int:
     load_effects_option(args)
     import sys
 
+    from trunklab.datagen.diagnosis.report import format_figure as _fmt
     from trunklab.datagen.diagnosis.run import diagnose
 
     report = diagnose(args.model, args.measurements, args.out, add=args.add,
@@ -50,7 +51,3 @@ def _run(args) -> int:
     print(f"report: {args.out}/report.md")
     return 0
 
-
-def _fmt(value) -> str:
-    """A figure for the summary line; "n/a" where the report has none (null in report.json)."""
-    return "n/a" if value is None else f"{value:.4g}"

@@ -138,8 +138,12 @@ def _write_recording(result: dict, path: Path) -> None:
     )
 
 
-def _fmt(x, spec=".4g"):
+def format_figure(x, spec=".4g"):
+    """A figure for text; "n/a" where the report has none (null in report.json)."""
     return "n/a" if x is None else format(x, spec)
+
+
+_fmt = format_figure
 
 
 def _elephant_localise_lines(fit: dict, held: dict) -> list[str]:

@@ -157,6 +157,7 @@ def _summaries(sub, observed, base, refits) -> dict:
         fitted = r.residual.reshape(len(force), 3)
         table["candidates"].append({
             "effect": name, "strength": r.value(name), "ci95": list(r.ci95(name)),
+            "strength_sd": float(r.stderr[r.names.index(name)]),
             "chi2": float(r.rss), "chi2_drop": float(base.rss - r.rss),
             # the model's identified quantities with the effect, beside the table's
             "rows": [{"force_max_N": float(f), **_as_quantities(o, o - q * SIGMA, prefix="model_")}

@@ -84,7 +84,7 @@ def _outcome(name: str, table: dict, base_chi2: float) -> CandidateOutcome:
     rows = [r for s, e in fitted.items() for r in entries[s]["rows"]]
     chi2 = sum(c["chi2"] for c in entries.values())
     # One strength per subject; the pooled figure is their inverse-variance mean, for display.
-    sds = {s: (c["ci95"][1] - c["ci95"][0]) / (2 * 1.959964) for s, c in entries.items()}
+    sds = {s: c["strength_sd"] for s, c in entries.items()}
     weights = {s: 1.0 / sd**2 for s, sd in sds.items() if sd > 0 and math.isfinite(sd)}
     pooled = sum(w * entries[s]["strength"] for s, w in weights.items()) / sum(weights.values()) \
         if weights else math.nan
