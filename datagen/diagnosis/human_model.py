@@ -25,12 +25,11 @@ import copy
 
 import numpy as np
 
-from trunklab.datagen.diagnosis.human_batch import simulate_groups
+from trunklab.datagen.diagnosis.human_batch import ModalRow, modal_rows, simulate_rows
 from trunklab.datagen.diagnosis.human_localise import localise_human
 from trunklab.datagen.diagnosis.metrics import noise_sd_from_differences
 from trunklab.datagen.effects import make_effect
 from trunklab.datagen.effects.base import diagnosis_candidates
-from trunklab.datagen.effects.human import with_accepted
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.measurements.human_series import HumanSeries
 
@@ -40,14 +39,51 @@ MASS_RANGE = (0.05, 20.0)
 DAMPING_RANGE = (0.01, 0.9)
 
 
+class FiniteElementStructure:
+    """The calibrated FE trunk's linear T8 dynamics, three parameters calibration adjusts."""
+
+    name = "finite_element"
+    names = ("stiffness_scale", "mass_scale", "damping_ratio")
+    lower = np.array([STIFFNESS_RANGE[0], MASS_RANGE[0], DAMPING_RANGE[0]])
+    upper = np.array([STIFFNESS_RANGE[1], MASS_RANGE[1], DAMPING_RANGE[1]])
+    step = np.array([1e-3, 1e-3, 1e-4])
+
+    def __init__(self, anthropometry):
+        self.anthropometry = anthropometry
+
+    def rows(self, x: np.ndarray) -> ModalRow:
+        return modal_rows(self.anthropometry, x)
+
+
 class HumanDiagnosisModel:
-    """Diagnosis adapter for one subject's step-response trials."""
+    """Diagnosis adapter for one subject's step-response trials.
+
+    The baseline's linear T8 dynamics are ``structure``'s (the FE model's by default; the
+    linear stage may swap in a fitted approximation,
+    :mod:`trunklab.datagen.diagnosis.linear_stage`); its parameters are the baseline's.
+    """
 
     model = "human"
-    base_names = ("stiffness_scale", "mass_scale", "damping_ratio")
-    base_lower = np.array([STIFFNESS_RANGE[0], MASS_RANGE[0], DAMPING_RANGE[0]])
-    base_upper = np.array([STIFFNESS_RANGE[1], MASS_RANGE[1], DAMPING_RANGE[1]])
-    base_step = np.array([1e-3, 1e-3, 1e-4])
+
+    @property
+    def base_names(self) -> tuple[str, ...]:
+        """The linear structure's parameters, then the strength of each accepted effect."""
+        return self.structure.names + self.accepted
+
+    @property
+    def base_lower(self) -> np.ndarray:
+        return np.append(self.structure.lower, [c.allowed[0] for c in self._accepted_classes()])
+
+    @property
+    def base_upper(self) -> np.ndarray:
+        return np.append(self.structure.upper, [min(c.allowed[1], 1e6) for c in self._accepted_classes()])
+
+    @property
+    def base_step(self) -> np.ndarray:
+        return np.append(self.structure.step, [0.05 * c.typical for c in self._accepted_classes()])
+
+    def _accepted_classes(self) -> list[type]:
+        return [type(make_effect(name, 0.0)) for name in self.accepted]
 
     def __init__(self, series: HumanSeries, candidates: tuple[str, ...] | None = None):
         from trunklab.datagen.human import Anthropometry
@@ -66,8 +102,9 @@ class HumanDiagnosisModel:
         first = self.trials[0]
         self.anthropometry = Anthropometry(age_y=first.age_y, mass_kg=first.mass_kg,
                                            height_cm=first.height_cm).validate()
+        self.structure = FiniteElementStructure(self.anthropometry)
         self.candidates = tuple(candidates or diagnosis_candidates("human"))
-        self.accepted: tuple[tuple[str, float], ...] = ()  # (effect, fixed strength), in order
+        self.accepted: tuple[str, ...] = ()  # effects a stepwise diagnosis accepted, in order
         self.unit_labels = tuple(f"{t.trial} ({t.force_max_N:g} N)" for t in self.trials)
         self.sigma = float(np.median([noise_sd_from_differences(t.displacement_m)
                                       for t in self.trials]))
@@ -96,39 +133,45 @@ class HumanDiagnosisModel:
         return self.predict_many(units, [(effect, base_x, strengths)])[0]
 
     def predict_many(self, units, requests):
-        """One batched model pass for several (effect, base rows (B, 3), strengths (B,))."""
-        X, classes, strengths, sizes = [], [], [], []
+        """One batched model pass for several (effect, base rows (B, p), strengths (B,)).
+
+        A base row is the structure's parameters, then the accepted effects' strengths: those
+        are refitted with everything else at every step of a stepwise diagnosis."""
+        rows, terms, sizes = [], [], []
+        p = len(self.structure.names)
+        accepted = self._accepted_classes()
         for effect, base_x, theta in requests:
-            cls = self.effect_class(effect)
-            X.append(np.atleast_2d(base_x))
-            classes += [cls] * len(X[-1])
-            strengths.append(np.broadcast_to(np.asarray(theta, float), (len(X[-1]),)))
-            sizes.append(len(X[-1]))
+            cls = None if effect is None else type(make_effect(effect, 0.0))
+            base_x = np.atleast_2d(base_x)
+            theta = np.broadcast_to(np.asarray(theta, float), (len(base_x),))
+            for x, strength in zip(base_x, theta):
+                rows.append(self.structure.rows(x[:p]))
+                candidate = () if cls is None else ((cls, float(strength)),)
+                terms.append(tuple(zip(accepted, map(float, x[p:]))) + candidate)
+            sizes.append(len(base_x))
         with np.errstate(all="ignore"):
-            disp = simulate_groups(self.anthropometry, np.vstack(X), classes,
-                                   np.concatenate(strengths), self.forces[units], self.dt_s)
+            disp = simulate_rows(rows, terms, self.forces[units], self.dt_s)
         flat = np.concatenate([disp[:, k, : self.trials[i].n_samples] for k, i in enumerate(units)],
                               axis=1)
         return np.split(flat, np.cumsum(sizes)[:-1])
 
-    def effect_class(self, effect: str | None):
-        """The class simulated for ``effect`` (None: the baseline), with the effects a
-        stepwise diagnosis accepted so far at their fixed strengths."""
-        cls = None if effect is None else type(make_effect(effect, 0.0))
-        if not self.accepted:
-            return cls
-        fixed = tuple((type(make_effect(name, 0.0)), float(s)) for name, s in self.accepted)
-        return with_accepted(fixed, cls)
+    def with_structure(self, structure, base_x0) -> "HumanDiagnosisModel":
+        """The same data and accepted effects with other linear T8 dynamics."""
+        other = copy.copy(self)
+        other.structure = structure
+        other.base_x0 = np.asarray(base_x0, dtype=float)
+        return other
 
     def with_accepted(self, effect: str, strength: float, base_x0=None) -> "HumanDiagnosisModel":
-        """The same data with ``effect`` at ``strength`` in the model: the next step's
-        baseline (started at ``base_x0``, e.g. the last step's parameters with the effect),
+        """The same data with ``effect`` in the model: the next step's baseline, whose
+        parameters gain the effect's strength (started at ``strength``, the others at
+        ``base_x0``, e.g. the last step's fit with the effect; default this one's start) and
         whose candidates are the others."""
         step = copy.copy(self)
-        step.accepted = self.accepted + ((effect, float(strength)),)
+        base = self.base_x0 if base_x0 is None else np.asarray(base_x0, dtype=float)
+        step.accepted = self.accepted + (effect,)
         step.candidates = tuple(c for c in self.candidates if c != effect)
-        if base_x0 is not None:
-            step.base_x0 = np.asarray(base_x0, dtype=float)
+        step.base_x0 = np.append(base, float(strength))
         return step
 
     def localise(self, units, residual):

@@ -74,14 +74,26 @@ def robust_stderr(result, name: str, blocks: list[slice]) -> float:
 
 def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = True,
              max_steps: int | None = None) -> dict:
-    """The diagnosis, then the next missing effect with the first in the model, and so on,
-    up to ``max_steps`` accepted effects (:mod:`trunklab.datagen.diagnosis.stepwise`)."""
+    """The linear stage (:mod:`trunklab.datagen.diagnosis.linear_stage`: the baseline's
+    linear dynamics, the FE's or a fitted approximation's), the diagnosis against it, then
+    the next missing effect with the first in the model, and so on, up to ``max_steps``
+    accepted effects (:mod:`trunklab.datagen.diagnosis.stepwise`)."""
     from trunklab.datagen.diagnosis.stepwise import MAX_STEPS, stepwise
 
+    from trunklab.datagen.diagnosis.linear_stage import choose_chain, linear_stage
+
+    steps = MAX_STEPS if max_steps is None else max_steps
+
+    def chain(start):
+        report = run_diagnosis(HumanDiagnosis(start), add, progress)
+        return stepwise(report, start, lambda step: run_diagnosis(HumanDiagnosis(step), None, progress), steps)
+
     with single_thread_blas():
-        report = run_diagnosis(HumanDiagnosis(adapter), add, progress)
-        return stepwise(report, adapter, lambda step: run_diagnosis(HumanDiagnosis(step), None, progress),
-                        MAX_STEPS if max_steps is None else max_steps)
+        fe, approximation, stage = linear_stage(adapter)
+        reports = [chain(fe)] + ([] if approximation is None else [chain(approximation)])
+        report = choose_chain(reports, stage, fe)
+        report["linear_stage"] = stage
+        return report
 
 
 class HumanDiagnosis:

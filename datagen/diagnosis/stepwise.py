@@ -23,12 +23,14 @@ otherwise nothing is reported. Where the first step accepted its effect outright
 ``with_effect`` is that step's; on probation it is the next step's baseline (the model with
 the effect in, its parameters refitted).
 
-Each step refits its own effect with the earlier ones fixed, so an earlier strength keeps
-what it absorbed of the later effects while it was alone. Where two or more are accepted,
-one round of backfitting follows: each accepted effect is refitted once more, with the
-others fixed at their latest strengths and the baseline parameters free
-(``strength`` is then that refit's, ``strength_alone`` the step's own); the last refit's
-held-out error is ``heldout_error_joint`` of the report's ``steps``.
+An accepted effect's strength joins the baseline parameters of every later step, so each
+step refits the earlier strengths with its own (an earlier effect does not keep what it
+absorbed of a later one while it was alone: softening and friction planted together, the
+softening alone came out 0.41 for 0.30 planted, and a third, spurious effect then passed
+against the model with it fixed). ``strength`` and ``ci95`` of each entry are the last
+model's joint fit (its baseline's Wald interval), ``strength_alone`` and ``ci95_alone`` the
+step's own; the last model's held-out error is ``heldout_error_joint`` of the report's
+``steps``.
 """
 
 from __future__ import annotations
@@ -84,14 +86,14 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
             break
         accepted.append(step_entry(stage, effect, [a["effect"] for a in accepted], probation))
         w = stage["with_effect"]
-        base_x = [w["parameters"][n] for n in adapter.base_names] if w is not None and w["effect"] == effect else None
+        base_x = [w["parameters"][n] for n in current.base_names] if w is not None and w["effect"] == effect else None
         current = current.with_accepted(effect, accepted[-1]["strength"], base_x)
         if not current.candidates or len(accepted) >= max_steps:
             break  # nothing left to try, or as many effects as asked for
         stage = run(current)
         after_first = stage if after_first is None else after_first
     if len(accepted) >= 2:
-        _backfit(accepted, adapter, run, steps)
+        _joint(accepted, stage, steps)
     if accepted and accepted[0]["on_probation"]:
         final = steps[-1].get("heldout_error_joint", accepted[-1]["heldout_error"])
         if len(accepted) < 2 or not _jointly_material(report, adapter, accepted[-1], final):
@@ -103,22 +105,23 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
     return report
 
 
-def _backfit(accepted: list[dict], adapter, run, steps: list[dict]) -> None:
-    """One round: each accepted effect refitted with the others fixed (module docstring)."""
-    strengths = {a["effect"]: a["strength"] for a in accepted}
-    last = None
+def _joint(accepted: list[dict], last: dict, steps: list[dict]) -> None:
+    """Each accepted strength as the last model fitted it with all the others (module
+    docstring); where the search stopped at its step limit, the last step's own fit."""
+    baseline = last["baseline"]
+    names = [a["effect"] for a in accepted]
+    if all(n in baseline["parameters"] for n in names):
+        values, intervals = baseline["parameters"], baseline["ci95"]
+        steps[-1]["heldout_error_joint"] = baseline["heldout_error"]
+    else:
+        w = last.get("with_effect") or {}
+        values, intervals = w.get("parameters", {}), {}
+        steps[-1]["heldout_error_joint"] = accepted[-1]["heldout_error"]
     for entry in accepted:
-        others = adapter
-        for a in accepted:
-            if a is not entry:
-                others = others.with_accepted(a["effect"], strengths[a["effect"]])
-        others.candidates = (entry["effect"],)
-        last = run(others)
-        row = next(r for r in last["ranking"] if r["effect"] == entry["effect"])
         entry["strength_alone"], entry["ci95_alone"] = entry["strength"], entry["ci95"]
-        entry["strength"], entry["ci95"] = row["strength"], list(row["ci95"])
-        strengths[entry["effect"]] = row["strength"]
-        steps[-1]["heldout_error_joint"] = row["heldout_error"]
+        if entry["effect"] in values:
+            entry["strength"] = float(values[entry["effect"]])
+            entry["ci95"] = list(intervals.get(entry["effect"], entry["ci95"]))
 
 
 def _promote(report: dict, first: dict, after_first: dict) -> None:

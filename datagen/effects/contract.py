@@ -109,7 +109,7 @@ def _human_simulator():
         # The effect's own Newmark path, forced at strength 0 (the batch skips it there).
         from trunklab.datagen.diagnosis.human_batch import _nonlinear
 
-        return _nonlinear([modal_rows(anthropometry, x)], [0], [cls], [0.0], force[None], dt)[0]
+        return _nonlinear([modal_rows(anthropometry, x)], [0], [((cls, 0.0),)], force[None], dt)[0]
 
     return run, baseline, nonlinear_path_at_zero, REALISTIC.laser_sd_m
 

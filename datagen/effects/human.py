@@ -19,6 +19,10 @@ Strength scales, chosen so that a ``typical`` strength changes a 90–120 N step
   s·u²/(u_ref² + u²) of the linear static stiffness, u_ref = 20 mm. Cubic (s·k·u³/u_ref²) at
   small amplitude, bounded at large amplitude (tangent stiffness stays positive for s < 0.88).
   Fingerprint: frequency falls and the response per newton rises with amplitude.
+- ``strain_stiffening`` (dimensionless): the J-shaped stress-strain curve of soft tissue,
+  a restoring force s·k·u³/u_ref² added to the linear one (u_ref = 20 mm: the trunk is
+  (1 + 3s) times as stiff, tangentially, at 20 mm). Fingerprint: frequency rises and the
+  response per newton falls with amplitude.
 - ``quadratic_damping`` (N·s²/m²): a velocity-squared force c₂·v·|v|, like the drag of
   soft tissue and viscera. Fingerprint: equivalent damping rises with amplitude.
 - ``coulomb_friction`` (N): dry friction F_c·tanh(v/v_ε) with v_ε = 5 mm/s, the smooth
@@ -29,12 +33,12 @@ Strength scales, chosen so that a ``typical`` strength changes a 90–120 N step
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import ClassVar
 
 import numpy as np
 
 from trunklab.datagen.effects.base import Effect
+from trunklab.datagen.human import nonlinear_kernel as kernel
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,15 @@ class HumanEffect(Effect):
         d_dv = (self.force(strength, u, v + hv, context) - self.force(strength, u, v - hv, context)) / (2 * hv)
         return f, d_du, d_dv
 
+    @classmethod
+    def kernel_terms(cls, strength: float) -> list[tuple[int, float, float]] | None:
+        """(code, strength, shape parameter) of each closed-form term the compiled Newmark
+        evaluates (:mod:`trunklab.datagen.human.nonlinear_kernel`), or None: the Python path.
+        Only a class that sets ``kernel_term`` itself has one, so a subclass that changes
+        the force cannot inherit a wrong one."""
+        term = cls.__dict__.get("kernel_term")
+        return None if term is None else [(term[0], float(strength), term[1])]
+
     def t8_force(self, displacement_m, velocity_m_per_s, context: HumanEffectContext):
         """What the dynamics call: :meth:`force_with_derivatives` at this effect's strength."""
         return self.force_with_derivatives(self.strength, displacement_m, velocity_m_per_s, context)
@@ -81,6 +94,7 @@ class StiffnessSoftening(HumanEffect):
     allowed: ClassVar[tuple[float, float]] = (0.0, 0.8)
     typical: ClassVar[float] = 0.1
     reference_displacement_m: ClassVar[float] = 0.020
+    kernel_term: ClassVar[tuple[int, float]] = (kernel.SOFTENING, 0.020)
 
     def force(self, strength, displacement_m, velocity_m_per_s, context):
         u = displacement_m
@@ -97,11 +111,31 @@ class StiffnessSoftening(HumanEffect):
 
 
 @dataclass(frozen=True)
+class StrainStiffening(HumanEffect):
+    name: ClassVar[str] = "strain_stiffening"
+    units: ClassVar[str] = "1"
+    allowed: ClassVar[tuple[float, float]] = (0.0, 5.0)
+    typical: ClassVar[float] = 0.1
+    reference_displacement_m: ClassVar[float] = 0.020
+    kernel_term: ClassVar[tuple[int, float]] = (kernel.STIFFENING, 0.020)
+
+    def force(self, strength, displacement_m, velocity_m_per_s, context):
+        u = displacement_m
+        return strength * context.static_t8_stiffness_N_per_m * u**3 / self.reference_displacement_m**2
+
+    def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s, context):
+        u = displacement_m
+        k_ref = strength * context.static_t8_stiffness_N_per_m / self.reference_displacement_m**2
+        return k_ref * u**3, 3.0 * k_ref * u * u, np.zeros_like(u)
+
+
+@dataclass(frozen=True)
 class QuadraticDamping(HumanEffect):
     name: ClassVar[str] = "quadratic_damping"
     units: ClassVar[str] = "N*s^2/m^2"
     allowed: ClassVar[tuple[float, float]] = (0.0, 5000.0)
     typical: ClassVar[float] = 150.0
+    kernel_term: ClassVar[tuple[int, float]] = (kernel.QUADRATIC_DAMPING, 0.0)
 
     def force(self, strength, displacement_m, velocity_m_per_s, context):
         return strength * velocity_m_per_s * np.abs(velocity_m_per_s)
@@ -118,6 +152,7 @@ class CoulombFriction(HumanEffect):
     allowed: ClassVar[tuple[float, float]] = (0.0, 30.0)
     typical: ClassVar[float] = 2.0
     regularisation_velocity_m_per_s: ClassVar[float] = 0.005
+    kernel_term: ClassVar[tuple[int, float]] = (kernel.FRICTION, 0.005)
 
     def force(self, strength, displacement_m, velocity_m_per_s, context):
         return strength * np.tanh(velocity_m_per_s / self.regularisation_velocity_m_per_s)
@@ -127,30 +162,3 @@ class CoulombFriction(HumanEffect):
         tanh = np.tanh(x)
         d_dv = strength * (1.0 - tanh * tanh) / self.regularisation_velocity_m_per_s
         return strength * tanh, np.zeros_like(x), d_dv
-
-
-@lru_cache(maxsize=256)
-def with_accepted(accepted: tuple[tuple[type, float], ...], candidate: type | None) -> type:
-    """The effect class a stepwise diagnosis refits once ``accepted`` effects are in the
-    model: their forces at their fixed strengths plus ``candidate`` at the strength it is
-    given (None: the accepted effects alone, the new baseline). Its rows are simulated
-    through the nonlinear step even at candidate strength 0 (``always_active``), because the
-    accepted effects act there; it is not registered."""
-    name = candidate.name if candidate is not None else "+".join(c.name for c, _ in accepted)
-
-    @dataclass(frozen=True)
-    class WithAccepted(HumanEffect, register=False):
-        always_active: ClassVar[bool] = True
-
-        def force_with_derivatives(self, strength, displacement_m, velocity_m_per_s, context):
-            parts = [cls(0.0).force_with_derivatives(s, displacement_m, velocity_m_per_s, context)
-                     for cls, s in accepted]
-            if candidate is not None:
-                parts.append(candidate(0.0).force_with_derivatives(strength, displacement_m,
-                                                                   velocity_m_per_s, context))
-            return tuple(sum(p[j] for p in parts) for j in range(3))
-
-    WithAccepted.name = name
-    if candidate is not None:
-        WithAccepted.allowed, WithAccepted.typical = candidate.allowed, candidate.typical
-    return WithAccepted

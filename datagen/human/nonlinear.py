@@ -17,7 +17,7 @@ _NEWTON_MAX_ITERATIONS = 60
 
 
 def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s, t8_force,
-                               residual_flexibility=0.0):
+                               residual_flexibility=0.0, output_shape=None, output_rate=None):
     """``force_N`` (B, n_t); ``t8_force(u, v) -> (f, df/du, df/dv)`` on (B,) arrays.
 
     The modes (``omega_rad_s``, ``damping_ratio``, ``phi_t8``) are (n_modes,), shared by the
@@ -26,6 +26,14 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     ``residual_flexibility`` (m/N) times the net T8 force, the quasi-static share of the
     truncated modes. Returns modal displacements (B, n_modes, n_t) and the net T8 force
     F − f_nl (B, n_t).
+
+    ``output_shape`` (same shapes as ``phi_t8``; default ``phi_t8``) weighs the modes in T8's
+    displacement where that differs from how the force loads them: a fitted linear
+    approximation's modes are loaded with unit participation and read out with their
+    residues, which may be negative (:mod:`trunklab.datagen.diagnosis.linear_approximation`).
+    ``output_rate`` (same shapes) adds each mode's velocity to T8's displacement with that
+    weight (a mode (a s + b) / (s^2 + 2 zeta omega s + omega^2): a complex residue, as
+    non-proportional damping gives); the caller reads it back with :func:`modal_velocity`.
     """
     force = np.atleast_2d(np.asarray(force_N, float))
     n_batch, n_t = force.shape
@@ -34,6 +42,8 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     omega = np.broadcast_to(omega, (n_batch, n_modes))
     c = 2.0 * np.broadcast_to(np.asarray(damping_ratio, float), (n_batch, n_modes)) * omega
     phi = np.broadcast_to(np.asarray(phi_t8, float), (n_batch, n_modes))
+    read = phi if output_shape is None else np.broadcast_to(np.asarray(output_shape, float),
+                                                            (n_batch, n_modes))
     h = dt_s
     k_eff = omega**2 + 2.0 * c / h + 4.0 / h**2
     # The Newmark predictor q_free = (m(4/h² q + 4/h v + a) + c(2/h q + v)) / k_eff, with its
@@ -41,7 +51,11 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     from_q, from_v, from_a = (4.0 / h**2 + 2.0 * c / h) / k_eff, (4.0 / h + c) / k_eff, 1.0 / k_eff
     load_shape = phi / k_eff
     # T8 displacement per newton of net force within one step: modal part plus residual.
-    gain = np.sum(phi * load_shape, axis=1) + np.asarray(residual_flexibility, float)
+    rate = None if output_rate is None else np.broadcast_to(np.asarray(output_rate, float),
+                                                            (n_batch, n_modes))
+    gain = np.sum(read * load_shape, axis=1) + np.asarray(residual_flexibility, float)
+    if rate is not None:  # v_new = 2/h (q_new - q) - v, affine in the net force too
+        gain = gain + (2.0 / h) * np.sum(rate * load_shape, axis=1)
     q = np.zeros((n_batch, n_modes))
     v = np.zeros_like(q)
     f_nl, _, _ = t8_force(np.zeros(n_batch), np.zeros(n_batch))
@@ -53,7 +67,9 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     two_over_h = 2.0 / h
     for n in range(1, n_t):
         q_free = q * from_q + v * from_v + a * from_a
-        u_free = np.sum(q_free * phi, axis=1)
+        u_free = np.sum(q_free * read, axis=1)
+        if rate is not None:
+            u_free = u_free + np.sum(((2.0 / h) * (q_free - q) - v) * rate, axis=1)
         f_ext = force[:, n]
         u = u_free + gain * net[n - 1]  # start from the last step's net force
         # Safeguarded Newton: the residual is increasing in u for every physical effect, so
@@ -86,3 +102,12 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
         u_t8, v_t8 = u, two_over_h * (u - u_t8) - v_t8
         out[n] = q
     return np.moveaxis(out, 0, -1), net.T
+
+
+def modal_velocity(modal_displacement: np.ndarray, dt_s: float) -> np.ndarray:
+    """The Newmark (trapezoidal) modal velocities of modal displacements (..., n_t) from rest:
+    v[n] = 2/h (q[n] - q[n-1]) - v[n-1], the recursion the integrators step."""
+    from scipy.signal import lfilter
+
+    q = np.asarray(modal_displacement, float)
+    return lfilter([2.0 / dt_s, -2.0 / dt_s], [1.0, 1.0], q, axis=-1)

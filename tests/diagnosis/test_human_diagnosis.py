@@ -40,7 +40,13 @@ def test_planted_effect_is_found_and_heldout_error_halves(synth_human, effect, s
     assert report["ranking"][0]["effect"] == effect
     assert report["missing_effect"] == effect
     with_effect = report["with_effect"]
-    assert with_effect["heldout_error"] <= 0.5 * report["baseline"]["heldout_error"]
+    # The held-out misfit beyond noise at least halved (chi^2 per value minus 1). Not the
+    # relative error: the linear stage may fit part of an amplitude effect with a linear
+    # approximation (more modes than the FE), leaving a baseline error already near the
+    # noise floor.
+    base_excess = report["baseline"]["heldout_chi2_per_dof"] - 1.0
+    assert with_effect["heldout_chi2_per_dof"] - 1.0 <= 0.5 * base_excess
+    assert with_effect["heldout_error"] < report["baseline"]["heldout_error"]
     lo, hi = with_effect["ci95"]
     assert lo > 0
     # The fitted strength is the planted one to within a third (the interval is reported;

@@ -15,7 +15,7 @@ from trunklab.datagen.errors import InputError
 from trunklab.effects import HumanEffect, effect_names, load_plugins, make_effect
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "plugins"
-HUMAN_PLUGIN = EXAMPLES / "human_cubic_stiffening.py"
+HUMAN_PLUGIN = EXAMPLES / "human_exponential_stiffening.py"
 ELEPHANT_PLUGIN = EXAMPLES / "elephant_ventral_softening.py"
 
 
@@ -36,12 +36,12 @@ def test_make_effect_takes_a_name_a_class_or_a_module_path():
 def test_a_plugin_file_registers_its_effect_once_and_it_becomes_a_candidate():
     names = load_plugins([str(HUMAN_PLUGIN)])
     assert load_plugins([str(HUMAN_PLUGIN)]) == names  # the same module, not a second copy
-    assert "cubic_stiffening" in effect_names("human")
-    assert "cubic_stiffening" in base.diagnosis_candidates("human")
-    effect = make_effect("cubic_stiffening", 0.3, model="human")
+    assert "exponential_stiffening" in effect_names("human")
+    assert "exponential_stiffening" in base.diagnosis_candidates("human")
+    effect = make_effect("exponential_stiffening", 0.3, model="human")
     assert isinstance(effect, HumanEffect)
     with pytest.raises(InputError, match="outside its physical range"):
-        make_effect("cubic_stiffening", -1.0)
+        make_effect("exponential_stiffening", -1.0)
 
 
 def test_bad_plugins_are_one_line_input_errors(tmp_path):
@@ -103,7 +103,7 @@ def test_a_definition_plugin_reaches_dask_worker_processes(tmp_path):
     from trunklab.sweeps import run_sweep
 
     # A copy under its own name: the same name from a second file is refused (tested above).
-    (tmp_path / "plugin.py").write_text(HUMAN_PLUGIN.read_text().replace('"cubic_stiffening"', '"swept_stiffening"'))
+    (tmp_path / "plugin.py").write_text(HUMAN_PLUGIN.read_text().replace('"exponential_stiffening"', '"swept_stiffening"'))
     definition = tmp_path / "plugged.toml"
     definition.write_text(textwrap.dedent("""
         [sweep]
@@ -144,14 +144,14 @@ def test_cli_effects_option_loads_before_the_hidden_effect_is_read(tmp_path):
     out = tmp_path / "m.csv"
     result = subprocess.run(
         [sys.executable, "-m", "trunklab.datagen.cli", "synth", "human", "--effects", str(HUMAN_PLUGIN),
-         "--hidden", "cubic_stiffening=0.2", "--seed", "0", "--out", str(out)],
+         "--hidden", "exponential_stiffening=0.2", "--seed", "0", "--out", str(out)],
         capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert out.exists()
     missing = subprocess.run(
         [sys.executable, "-m", "trunklab.datagen.cli", "synth", "human",
-         "--hidden", "cubic_stiffening=0.2", "--seed", "0", "--out", str(tmp_path / "n.csv")],
+         "--hidden", "exponential_stiffening=0.2", "--seed", "0", "--out", str(tmp_path / "n.csv")],
         capture_output=True, text=True, timeout=300)
     assert missing.returncode == 2
     assert len(missing.stderr.strip().splitlines()) == 1
-    assert "unknown effect 'cubic_stiffening'" in missing.stderr
+    assert "unknown effect 'exponential_stiffening'" in missing.stderr

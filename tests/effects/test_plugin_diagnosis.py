@@ -22,7 +22,7 @@ def _cli(*args):
 
 
 @pytest.mark.parametrize("model, plugin, planted, synth_options", [
-    ("human", "human_cubic_stiffening.py", ("cubic_stiffening", 0.3),
+    ("human", "human_exponential_stiffening.py", ("exponential_stiffening", 0.3),
      ["--force-levels", "60,100,140", "--duration-s", "1.2", "--sample-rate-hz", "500"]),
     ("elephant", "elephant_ventral_softening.py", ("ventral_softening", 0.3),
      ["--trials", "3", "--reach-s", "0.8,1.0"]),

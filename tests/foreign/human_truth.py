@@ -63,9 +63,9 @@ LIBRARY_EFFECTS = {              # name: (weaker, stronger) strength
     "stiffness_softening": (0.15, 0.3),
     "quadratic_damping": (300.0, 800.0),
     "coulomb_friction": (8.0, 15.0),
+    "strain_stiffening": (0.1, 0.25),
 }
 OUTSIDE_EFFECTS = {
-    "strain_stiffening": (0.1, 0.25),
     "maxwell_relaxation": (0.25, 0.5),
     "delayed_reflex": (0.1, 0.25),
 }

@@ -1,0 +1,113 @@
+"""The modal Newmark with T8 forces of the library's closed-form effects, compiled.
+
+Contract: :func:`t8_response(rows..., kinds, strengths, parameters, stiffness)` returns T8's
+displacement (B, n_t) for B independent rows, each with its own modes (unit-mass modes
+loaded by ``phi`` and read out by ``read`` and ``rate``, a residual flexibility) and a sum
+of up to ``kinds.shape[1]`` effect terms. It is the recursion of
+:func:`trunklab.datagen.human.nonlinear.modal_newmark_t8_nonlinear` (same predictor, same
+safeguarded Newton iteration on T8's displacement, same tolerance), row by row in compiled
+code instead of vectorised over rows in Python: a diagnosis refits many candidates with
+finite-difference Jacobians, and the Python loop's cost is its per-step overhead.
+
+The terms are the library's effects in closed form (codes :data:`SOFTENING` ...); an effect
+says which it is with ``kernel_term`` (:mod:`trunklab.datagen.effects.human`). A test holds
+every kind to the effect's own ``force_with_derivatives`` through the Python recursion.
+Effects without a code (plug-ins) take the Python path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+NONE, SOFTENING, STIFFENING, QUADRATIC_DAMPING, FRICTION = 0, 1, 2, 3, 4
+_TOLERANCE_M = 1e-13
+_MAX_ITERATIONS = 60
+
+
+@njit(cache=True)
+def _force(kinds, strengths, parameters, k, u, v):
+    f = 0.0
+    d_du = 0.0
+    d_dv = 0.0
+    for j in range(kinds.size):
+        kind, s, p = kinds[j], strengths[j], parameters[j]
+        if kind == SOFTENING:
+            denom = p * p + u * u
+            f -= s * k * u**3 / denom
+            d_du -= s * k * u * u * (3.0 * p * p + u * u) / denom**2
+        elif kind == STIFFENING:
+            f += s * k * u**3 / (p * p)
+            d_du += 3.0 * s * k * u * u / (p * p)
+        elif kind == QUADRATIC_DAMPING:
+            f += s * v * abs(v)
+            d_dv += 2.0 * s * abs(v)
+        elif kind == FRICTION:
+            t = np.tanh(v / p)
+            f += s * t
+            d_dv += s * (1.0 - t * t) / p
+    return f, d_du, d_dv
+
+
+@njit(cache=True)
+def t8_response(omega, zeta, phi, read, rate, flexibility, force, dt, kinds, strengths, parameters,
+                stiffness):
+    """(B, n_t) T8 displacement; modes (B, m), ``flexibility`` and ``stiffness`` (B,),
+    ``force`` (B, n_t), terms (B, n_terms)."""
+    n_batch, n_t = force.shape
+    n_modes = omega.shape[1]
+    h = dt
+    out = np.zeros((n_batch, n_t))
+    for b in range(n_batch):
+        c = 2.0 * zeta[b] * omega[b]
+        k_eff = omega[b] ** 2 + 2.0 * c / h + 4.0 / h**2
+        from_q = (4.0 / h**2 + 2.0 * c / h) / k_eff
+        from_v = (4.0 / h + c) / k_eff
+        from_a = 1.0 / k_eff
+        load = phi[b] / k_eff
+        gain = flexibility[b]
+        for i in range(n_modes):
+            gain += (read[b, i] + (2.0 / h) * rate[b, i]) * load[i]
+        q = np.zeros(n_modes)
+        v = np.zeros(n_modes)
+        f0, _, _ = _force(kinds[b], strengths[b], parameters[b], stiffness[b], 0.0, 0.0)
+        net = force[b, 0] - f0
+        a = net * phi[b]
+        out[b, 0] = flexibility[b] * net
+        u_t8 = 0.0
+        v_t8 = 0.0
+        q_free = np.zeros(n_modes)
+        for n in range(1, n_t):
+            u_free = 0.0
+            for i in range(n_modes):
+                q_free[i] = q[i] * from_q[i] + v[i] * from_v[i] + a[i] * from_a[i]
+                u_free += q_free[i] * read[b, i] + ((2.0 / h) * (q_free[i] - q[i]) - v[i]) * rate[b, i]
+            f_ext = force[b, n]
+            u = u_free + gain * net
+            lower, upper = -np.inf, np.inf
+            for _ in range(_MAX_ITERATIONS):
+                vel = (2.0 / h) * (u - u_t8) - v_t8
+                f, d_du, d_dv = _force(kinds[b], strengths[b], parameters[b], stiffness[b], u, vel)
+                residual = u - u_free - gain * (f_ext - f)
+                if residual < 0.0:
+                    lower = max(lower, u)
+                elif residual > 0.0:
+                    upper = min(upper, u)
+                newton = u - residual / (1.0 + gain * (d_du + (2.0 / h) * d_dv))
+                if np.isfinite(lower) and np.isfinite(upper) and (newton < lower or newton > upper):
+                    newton = 0.5 * (lower + upper)
+                step = newton - u
+                u = newton
+                if abs(step) < _TOLERANCE_M:
+                    break
+            net = (u - u_free) / gain
+            for i in range(n_modes):
+                q_new = q_free[i] + net * load[i]
+                dq = q_new - q[i]
+                a[i] = (4.0 / h**2) * dq - (4.0 / h) * v[i] - a[i]
+                v[i] = (2.0 / h) * dq - v[i]
+                q[i] = q_new
+            v_t8 = (2.0 / h) * (u - u_t8) - v_t8
+            u_t8 = u
+            out[b, n] = u
+    return out
