@@ -144,10 +144,12 @@ class HumanDiagnosisModel:
             cls = None if effect is None else type(make_effect(effect, 0.0))
             base_x = np.atleast_2d(base_x)
             theta = np.broadcast_to(np.asarray(theta, float), (len(base_x),))
+            structure_terms = getattr(self.structure, "terms", None)  # a linear element's force
             for x, strength in zip(base_x, theta):
                 rows.append(self.structure.rows(x[:p]))
                 candidate = () if cls is None else ((cls, float(strength)),)
-                terms.append(tuple(zip(accepted, map(float, x[p:]))) + candidate)
+                own = () if structure_terms is None else structure_terms(x[:p])
+                terms.append(own + tuple(zip(accepted, map(float, x[p:]))) + candidate)
             sizes.append(len(base_x))
         with np.errstate(all="ignore"):
             disp = simulate_rows(rows, terms, self.forces[units], self.dt_s)

@@ -45,6 +45,7 @@ import numpy as np
 from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP
 from trunklab.datagen.diagnosis.fitting import FitProblem, evaluate, fit
 from trunklab.datagen.diagnosis.linear_approximation import ModalApproximation
+from trunklab.datagen.diagnosis.linear_elements import ELEMENTS, WithLinearElement
 from trunklab.datagen.diagnosis.metrics import relative_rms
 
 MIN_AIC_GAIN = 10.0
@@ -126,14 +127,32 @@ def choose_chain(reports: list[dict], summary: dict, fe_adapter) -> dict:
     summary["searches"] = [{"baseline": r["linear_stage_baseline"] if "linear_stage_baseline" in r else name,
                             "missing_effects": [m["effect"] for m in r.get("missing_effects", [])],
                             "final_heldout_chi2_per_dof": c / max(data.size, 1)}
-                           for r, c, name in zip(reports, chi2, ("finite_element", summary["approximation_name"]))]
+                           for r, c, name in zip(reports, chi2, (summary["fe_name"], summary["approximation_name"]))]
     summary["chosen"] = summary["searches"][pick]["baseline"]
-    summary["chosen_label"] = "calibrated FE trunk" if pick == 0 else summary["approximation_label"]
+    summary["chosen_label"] = summary["fe_label"] if pick == 0 else summary["approximation_label"]
+    element = summary["linear_elements"].get(summary["chosen"])
+    if element is not None:  # the linear stage's physical element is the first missing effect
+        _name_linear_element(reports[pick], element)
     if len(reports) == 2 and pick == 0:
         summary["reason"] = ("a linear approximation fits the linear baseline better, but the search "
                              "on the FE's predicts the held-out levels at least as well in the end: "
                              "the FE is the baseline")
     return reports[pick]
+
+
+def _name_linear_element(report: dict, element: dict) -> None:
+    report["missing_effects"] = [element] + [
+        {**m, "accepted_before": [element["effect"]] + m["accepted_before"]} for m in report.get("missing_effects", [])]
+    report["missing_effect"] = element["effect"]
+    if report.get("with_effect") is None:
+        report["with_effect"] = {
+            "effect": element["effect"], "strength": element["strength"], "ci95": element["ci95"],
+            "error": element["error"], "chi2_per_dof": report["baseline"]["chi2_per_dof"],
+            "rss_m2": report["baseline"]["rss_m2"], "heldout_error": element["heldout_error"],
+            "heldout_chi2_per_dof": report["baseline"]["heldout_chi2_per_dof"],
+            "parameters": report["baseline"]["parameters"], "accepted": True, "added_by_user": False,
+            "localise": report["baseline"]["localise"], "aicc": report["baseline"].get("aicc"),
+            "stage": "linear"}
 
 
 def _mode_kept(fewer: dict, more: dict) -> bool:
@@ -160,46 +179,124 @@ def superposition(adapter) -> dict:
             "levels_N": [float(p) for p in peaks], "linear": bool(chi2 / dof < 2.0)}
 
 
+def _element_fits(adapter, fit_units, base, base_x, base_name: str) -> list[tuple]:
+    """Each element of :data:`~trunklab.datagen.diagnosis.linear_elements.ELEMENTS` on the
+    fitted structure ``base``: (adapter, fit, figures, structure) of its best start or
+    profiled parameter."""
+    out = []
+    for element, spec in ELEMENTS.items():
+        if spec.profiled:
+            trials = [(WithLinearElement(base, element, value), None) for value in spec.grid]
+        else:
+            trials = [(WithLinearElement(base, element), spec.grid)]
+        best = None
+        for structure, grid in trials:
+            starts = [structure.start(base_x)] if grid is None else [structure.start(base_x, parameter=g)
+                                                                    for g in grid]
+            candidate, result = _best_fit(adapter, fit_units, structure, starts)
+            if best is None or result.rss < best[1].rss:
+                best = (candidate, result, structure)
+        candidate, result, structure = best
+        figures = _figures(adapter, candidate, result, structure.label(), f"{base_name}+{element}")
+        out.append((candidate, result, figures, structure))
+    return out
+
+
+def _better(fewer: dict, more: dict) -> bool:
+    """``more`` (more parameters) is kept over ``fewer``: materially lower AIC (module
+    docstring, rule 1) and no worse on the held-out levels."""
+    return _mode_kept(fewer, more) and more["heldout_chi2"] <= fewer["heldout_chi2"]
+
+
+def _best_of(options: list[tuple]) -> tuple:
+    """The option (adapter, fit, figures, structure) the rule keeps: the plain structure
+    (first) unless an element is better by :func:`_better`, then the lowest AIC."""
+    kept = [o for o in options[1:] if _better(options[0][2], o[2])]
+    return min(kept, key=lambda o: o[2]["aic"]) if kept else options[0]
+
+
 def linear_stage(adapter) -> tuple[object, object | None, dict]:
-    """(the adapter with the FE's fitted parameters, the adapter with the best linear
-    approximation where it replaces the FE by the rule (else None), the report's
-    ``linear_stage``)."""
+    """(the adapter of the FE's family (the FE, or the FE with a linear element), the adapter
+    of the best linear approximation where it replaces the FE by the rule (else None), the
+    report's ``linear_stage``)."""
     fit_units, _ = adapter.split()
     fe = fit(_problem(adapter, fit_units, adapter, adapter.base_x0))
-    tried = [_figures(adapter, adapter, fe, "calibrated FE trunk", adapter.structure.name)]
+    fe_adapter = adapter.with_structure(adapter.structure, fe.x)
+    fe_figures = _figures(adapter, adapter, fe, "calibrated FE trunk", adapter.structure.name)
+    linear_data = superposition(adapter)
+    # Elements only where the levels superpose: on nonlinear data every added linear
+    # parameter absorbs a sliver of the amplitude effect, and an element would be named
+    # for what is the nonlinearity's.
+    elements = _element_fits if linear_data["linear"] else (lambda *args: [])
+    fe_options = [(fe_adapter, fe, fe_figures, adapter.structure)] + elements(
+        adapter, fit_units, adapter.structure, fe.x, adapter.structure.name)
+    tried = [o[2] for o in fe_options]
+    fe_best = _best_of(fe_options)
     scale = static_compliance(adapter, fit_units)
-    best_adapter, best_figures, best_structure, best_x = None, None, None, None
+    best = None
     starts = _first_mode_starts(adapter, fe.x, scale)
     for n_modes in range(1, MAX_MODES + 1):
         structure = ModalApproximation(n_modes, scale, adapter.dt_s)
+        name = f"{structure.name}_{n_modes}"
         candidate, result = _best_fit(adapter, fit_units, structure, starts)
-        figures = _figures(adapter, candidate, result, structure.label(), f"{structure.name}_{n_modes}")
-        tried.append(figures)
-        if best_figures is not None and not _mode_kept(best_figures, figures):
+        plain = (candidate, result, _figures(adapter, candidate, result, structure.label(), name), structure)
+        options = [plain] + elements(adapter, fit_units, structure, result.x, name)
+        tried += [o[2] for o in options]
+        order_best = _best_of(options)
+        if best is not None and not _mode_kept(best[2], order_best[2]):
             break
-        best_adapter, best_figures, best_structure, best_x = candidate, figures, structure, result.x
+        best = order_best
         f1 = float(result.x[1])
         starts = [structure.extended(result.x, m * f1, sign * 0.1) for m in NEW_MODE_MULTIPLES
                   for sign in (1.0, -1.0)]
-    fe_figures = tried[0]
-    replaces = (best_figures["aic"] < fe_figures["aic"] - MIN_AIC_GAIN
-                and best_figures["heldout_chi2"] <= fe_figures["heldout_chi2"] - MIN_HELDOUT_CHI2_DROP)
-    chosen = best_figures if replaces else fe_figures
+    fe_f, best_f = fe_best[2], best[2]
+    replaces = (best_f["aic"] < fe_f["aic"] - MIN_AIC_GAIN
+                and best_f["heldout_chi2"] <= fe_f["heldout_chi2"] - MIN_HELDOUT_CHI2_DROP)
+    chosen = best_f if replaces else fe_f
     summary = {
         "tried": tried,
         "chosen": chosen["name"],
         "chosen_label": chosen["label"],
         "replaces_fe": bool(replaces),
-        "reason": (f"the {best_figures['label']} fits the fitting levels (chi^2/dof "
-                   f"{best_figures['chi2_per_dof']:.3g} against the FE's {fe_figures['chi2_per_dof']:.3g}) "
-                   f"and the held-out levels better (held-out chi^2/dof {best_figures['heldout_chi2_per_dof']:.3g} "
-                   f"against {fe_figures['heldout_chi2_per_dof']:.3g}): the FE's linear dynamics do not "
+        "reason": (f"the {best_f['label']} fits the fitting levels (chi^2/dof "
+                   f"{best_f['chi2_per_dof']:.3g} against the FE's {fe_f['chi2_per_dof']:.3g}) "
+                   f"and the held-out levels better (held-out chi^2/dof {best_f['heldout_chi2_per_dof']:.3g} "
+                   f"against {fe_f['heldout_chi2_per_dof']:.3g}): the FE's linear dynamics do not "
                    "match the measured trunk's, and the approximation is the baseline" if replaces else
                    "no linear approximation fits the held-out levels materially better than the FE: "
                    "the FE is the baseline"),
-        "approximation": best_structure.describe(best_x),
-        "approximation_name": best_figures["name"], "approximation_label": best_figures["label"],
+        "approximation": _describe(best[3], best[1].x),
+        "approximation_name": best_f["name"], "approximation_label": best_f["label"],
+        "fe_name": fe_f["name"], "fe_label": fe_f["label"],
         "fe_parameters": dict(zip(adapter.base_names, map(float, fe.x))),
-        "superposition": superposition(adapter),
+        "linear_elements": {fe_f["name"]: _element_entry(fe_best, fe_figures),
+                            best_f["name"]: _element_entry(best, _plain_figures(tried, best))},
+        "superposition": linear_data,
+        "elements_tried": bool(linear_data["linear"]),
     }
-    return adapter.with_structure(adapter.structure, fe.x), (best_adapter if replaces else None), summary
+    return fe_best[0], (best[0] if replaces else None), summary
+
+
+def _describe(structure, x) -> dict:
+    return structure.describe(x) if hasattr(structure, "describe") else {}
+
+
+def _plain_figures(tried: list[dict], option: tuple) -> dict:
+    """The figures of the structure ``option`` adds its element to."""
+    name = option[2]["name"].split("+")[0]
+    return next(t for t in tried if t["name"] == name)
+
+
+def _element_entry(option: tuple, plain: dict) -> dict | None:
+    """The linear element ``option`` names, as a missing-effect entry, or None."""
+    _, result, figures, structure = option
+    if not isinstance(structure, WithLinearElement):
+        return None
+    described = structure.describe(result.x)
+    name = structure.element
+    return {"effect": name, "strength": described["strength"], "ci95": list(result.ci95(name)),
+            structure.spec.parameter_name: described[structure.spec.parameter_name],
+            "error": figures["error"], "heldout_error": figures["heldout_error"],
+            "error_before": plain["error"], "heldout_error_before": plain["heldout_error"],
+            "heldout_chi2_drop": plain["heldout_chi2"] - figures["heldout_chi2"],
+            "accepted_before": [], "on_probation": False, "stage": "linear"}

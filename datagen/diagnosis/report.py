@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP
+from trunklab.datagen.diagnosis.linear_report import linear_stage_markdown
 from trunklab.datagen.diagnosis.metrics import linear_trend
 from trunklab.datagen.diagnosis.plots import plot_residual_map, plot_signals
 
@@ -218,6 +219,7 @@ def render_markdown(report: dict) -> str:
         f"Fitting units: {', '.join(b['fit_units'])}; held out: {', '.join(b['heldout_units'])}.",
         f"Noise estimated from the data: {_fmt(b['noise_sd'], '.3g')} (SI).", "",
         *([f"Force model: {report['force_model']}.", ""] if report.get("force_model") else []),
+        *linear_stage_markdown(report),
         "## Baseline", "",
         f"- error (relative RMS, fitting units): {_fmt(b['error'])}",
         f"- held-out error: {_fmt(b['heldout_error'])}",

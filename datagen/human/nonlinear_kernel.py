@@ -11,8 +11,16 @@ finite-difference Jacobians, and the Python loop's cost is its per-step overhead
 
 The terms are the library's effects in closed form (codes :data:`SOFTENING` ...); an effect
 says which it is with ``kernel_term`` (:mod:`trunklab.datagen.effects.human`). A test holds
-every kind to the effect's own ``force_with_derivatives`` through the Python recursion.
-Effects without a code (plug-ins) take the Python path.
+every memoryless kind to the effect's own ``force_with_derivatives`` through the Python
+recursion. Effects without a code (plug-ins) take the Python path.
+
+Two kinds carry state from step to step, which only this path has:
+
+- :data:`RELAXATION` (parameter: time constant tau): a Maxwell branch from T8 to ground, a
+  spring s k in series with a dashpot s k tau, whose force obeys f' + f / tau = s k u';
+  trapezoidal in time like the rest, so f_n is affine in u_n with slope s k / (1 + h / 2 tau).
+- :data:`DELAYED_FEEDBACK` (parameter: latency d): a restoring force s k u(t - d), T8's own
+  past displacement the delay line, interpolated linearly between samples.
 """
 
 from __future__ import annotations
@@ -20,18 +28,37 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-NONE, SOFTENING, STIFFENING, QUADRATIC_DAMPING, FRICTION = 0, 1, 2, 3, 4
+NONE, SOFTENING, STIFFENING, QUADRATIC_DAMPING, FRICTION, RELAXATION, DELAYED_FEEDBACK = range(7)
 _TOLERANCE_M = 1e-13
 _MAX_ITERATIONS = 60
 
 
 @njit(cache=True)
-def _force(kinds, strengths, parameters, k, u, v):
+def _force(kinds, strengths, parameters, k, u, v, state, u_last, history, n, h):
+    """(force, d/du, d/dv) of every term at step ``n``; ``state`` holds each term's force
+    at the last step (the stateful kinds), ``history`` T8's displacement so far."""
     f = 0.0
     d_du = 0.0
     d_dv = 0.0
     for j in range(kinds.size):
         kind, s, p = kinds[j], strengths[j], parameters[j]
+        if kind == RELAXATION:
+            slope = s * k / (1.0 + h / (2.0 * p))
+            f += ((1.0 - h / (2.0 * p)) * state[j]) / (1.0 + h / (2.0 * p)) + slope * (u - u_last)
+            d_du += slope
+            continue
+        if kind == DELAYED_FEEDBACK:
+            # u(t - d) interpolated linearly between samples, so that the force is smooth in
+            # the latency (a fit's finite differences see a slope, not a staircase).
+            steps = p / h
+            lag = int(np.floor(steps))
+            w = steps - lag  # weight of the older sample
+            newer = u if lag == 0 else (history[n - lag] if n - lag >= 0 else 0.0)
+            older = history[n - lag - 1] if n - lag - 1 >= 0 else 0.0
+            f += s * k * ((1.0 - w) * newer + w * older)
+            if lag == 0:
+                d_du += s * k * (1.0 - w)
+            continue
         if kind == SOFTENING:
             denom = p * p + u * u
             f -= s * k * u**3 / denom
@@ -47,6 +74,15 @@ def _force(kinds, strengths, parameters, k, u, v):
             f += s * t
             d_dv += s * (1.0 - t * t) / p
     return f, d_du, d_dv
+
+
+@njit(cache=True)
+def _commit(kinds, strengths, parameters, k, u, u_last, state, h):
+    """Each stateful term's force at the converged step, for the next one."""
+    for j in range(kinds.size):
+        if kinds[j] == RELAXATION:
+            s, p = strengths[j], parameters[j]
+            state[j] = (((1.0 - h / (2.0 * p)) * state[j]) + s * k * (u - u_last)) / (1.0 + h / (2.0 * p))
 
 
 @njit(cache=True)
@@ -70,7 +106,9 @@ def t8_response(omega, zeta, phi, read, rate, flexibility, force, dt, kinds, str
             gain += (read[b, i] + (2.0 / h) * rate[b, i]) * load[i]
         q = np.zeros(n_modes)
         v = np.zeros(n_modes)
-        f0, _, _ = _force(kinds[b], strengths[b], parameters[b], stiffness[b], 0.0, 0.0)
+        state = np.zeros(kinds.shape[1])
+        f0, _, _ = _force(kinds[b], strengths[b], parameters[b], stiffness[b], 0.0, 0.0, state, 0.0,
+                          out[b], 0, h)
         net = force[b, 0] - f0
         a = net * phi[b]
         out[b, 0] = flexibility[b] * net
@@ -87,7 +125,8 @@ def t8_response(omega, zeta, phi, read, rate, flexibility, force, dt, kinds, str
             lower, upper = -np.inf, np.inf
             for _ in range(_MAX_ITERATIONS):
                 vel = (2.0 / h) * (u - u_t8) - v_t8
-                f, d_du, d_dv = _force(kinds[b], strengths[b], parameters[b], stiffness[b], u, vel)
+                f, d_du, d_dv = _force(kinds[b], strengths[b], parameters[b], stiffness[b], u, vel, state,
+                                       u_t8, out[b], n, h)
                 residual = u - u_free - gain * (f_ext - f)
                 if residual < 0.0:
                     lower = max(lower, u)
@@ -101,6 +140,7 @@ def t8_response(omega, zeta, phi, read, rate, flexibility, force, dt, kinds, str
                 if abs(step) < _TOLERANCE_M:
                     break
             net = (u - u_free) / gain
+            _commit(kinds[b], strengths[b], parameters[b], stiffness[b], u, u_t8, state, h)
             for i in range(n_modes):
                 q_new = q_free[i] + net * load[i]
                 dq = q_new - q[i]

@@ -1,0 +1,50 @@
+"""report.md's section on the linear stage (:mod:`trunklab.datagen.diagnosis.linear_stage`).
+
+Contract: :func:`linear_stage_markdown(report) -> list[str]` renders report.json's
+``linear_stage`` (absent: no lines): every linear structure tried with its chi^2/dof on the
+fitting and held-out levels, the one chosen and why, the superposition test, and the linear
+element named, if any.
+"""
+
+from __future__ import annotations
+
+
+def _fmt(x, spec=".3g") -> str:
+    return "n/a" if x is None else format(x, spec)
+
+
+def linear_stage_markdown(report: dict) -> list[str]:
+    stage = report.get("linear_stage")
+    if not stage:
+        return []
+    sup = stage["superposition"]
+    lines = [
+        "## Linear stage", "",
+        f"Superposition (displacement per newton across levels): chi^2/dof {_fmt(sup['chi2_per_dof'])} "
+        + ("- the levels superpose: what is left is linear." if sup["linear"] else
+           "- the levels do not superpose: the trunk is nonlinear (linear elements not tried)."), "",
+        "| linear baseline | parameters | chi^2/dof | held-out chi^2/dof | held-out error |",
+        "|---|---|---|---|---|",
+    ]
+    for t in stage["tried"]:
+        mark = " **(chosen)**" if t["name"] == stage["chosen"] else ""
+        lines.append(f"| {t['label']}{mark} | {t['n_parameters']} | {_fmt(t['chi2_per_dof'])} | "
+                     f"{_fmt(t['heldout_chi2_per_dof'])} | {_fmt(t['heldout_error'], '.4g')} |")
+    lines += ["", f"Baseline: {stage['chosen_label']}. {stage['reason'].capitalize()}."]
+    for search in stage.get("searches", []):
+        found = ", ".join(search["missing_effects"]) or "nothing"
+        lines.append(f"- search on `{search['baseline']}`: found {found}; held-out chi^2/dof of its "
+                     f"last model {_fmt(search['final_heldout_chi2_per_dof'])}")
+    element = stage["linear_elements"].get(stage["chosen"])
+    if element is not None:
+        shape = next(k for k in ("time_constant_s", "latency_s") if k in element)
+        lines += ["", f"Linear element named: **{element['effect']}**, strength {_fmt(element['strength'], '.4g')} "
+                  f"(95 % [{_fmt(element['ci95'][0], '.3g')}, {_fmt(element['ci95'][1], '.3g')}]), "
+                  f"{shape} {_fmt(element[shape], '.3g')}; held-out error {_fmt(element['heldout_error_before'], '.4g')}"
+                  f" -> {_fmt(element['heldout_error'], '.4g')}."]
+    approx = stage.get("approximation") or {}
+    if approx.get("modes"):
+        lines += ["", "Fitted approximation's modes: " + "; ".join(
+            f"{m['frequency_hz']:.3g} Hz, damping {m['damping_ratio']:.3g}, static compliance "
+            f"{m['static_compliance_mm_per_N']:.3g} mm/N" for m in approx["modes"]) + "."]
+    return lines + [""]
