@@ -228,10 +228,7 @@ def linear_stage(adapter) -> tuple[object, object | None, dict]:
     # parameter absorbs a sliver of the amplitude effect, and an element would be named
     # for what is the nonlinearity's.
     elements = _element_fits if linear_data["linear"] else (lambda *args: [])
-    fe_options = [(fe_adapter, fe, fe_figures, adapter.structure)] + elements(
-        adapter, fit_units, adapter.structure, fe.x, adapter.structure.name)
-    tried = [o[2] for o in fe_options]
-    fe_best = _best_of(fe_options)
+    tried = [fe_figures]
     scale = static_compliance(adapter, fit_units)
     best = None
     starts = _first_mode_starts(adapter, fe.x, scale)
@@ -249,6 +246,15 @@ def linear_stage(adapter) -> tuple[object, object | None, dict]:
         f1 = float(result.x[1])
         starts = [structure.extended(result.x, m * f1, sign * 0.1) for m in NEW_MODE_MULTIPLES
                   for sign in (1.0, -1.0)]
+    # Elements on the FE only where the plain FE is within reach of the approximations: an
+    # element is one parameter or two, and does not turn the FE's hundreds of chi^2 per
+    # value on a foreign trunk into the approximation's few (its 20-mode fits are the
+    # stage's slowest).
+    fe_options = [(fe_adapter, fe, fe_figures, adapter.structure)]
+    if fe_figures["excess_chi2"] <= 2.0 * max(best[2]["excess_chi2"], 0.0) + 100.0 * best[2]["n_parameters"]:
+        fe_options += elements(adapter, fit_units, adapter.structure, fe.x, adapter.structure.name)
+        tried[1:1] = [o[2] for o in fe_options[1:]]
+    fe_best = _best_of(fe_options)
     fe_f, best_f = fe_best[2], best[2]
     replaces = (best_f["aic"] < fe_f["aic"] - MIN_AIC_GAIN
                 and best_f["heldout_chi2"] <= fe_f["heldout_chi2"] - MIN_HELDOUT_CHI2_DROP)

@@ -28,8 +28,13 @@ outside it:
   ``maxwell_relaxation``   a spring s k in series with a dashpot (s k) tau_M, tau_M = 0.2 s,
                            between T8 and ground (internal state z: dz/dt = (u - z) / tau_M)
   ``delayed_reflex``       g k u(t - tau_r), tau_r = 60 ms (method of steps)
+  ``contact_stop``         s k delta softplus((u - u_c) / delta): a one-sided stop engaging past
+                           u_c = 12 mm (delta = 0.5 mm smooths the corner)
+  ``dahl_friction``        Fd z with Dahl's presliding state dz/dt = (v / x_d)(1 - z sgn v),
+                           x_d = 1 mm: friction with hysteresis, not a function of (u, v)
 
-Every run integrates the same state (structure's states plus the Maxwell dashpot's z) over
+Every run integrates the same state (structure's states, the Maxwell dashpot's z and Dahl's
+state) over
 the same segments (at most 20 ms, with breaks at the ramps' corners), and a strength of 0
 makes the planted force exactly 0, so strength 0 reproduces the null file bit for bit.
 
@@ -68,11 +73,15 @@ LIBRARY_EFFECTS = {              # name: (weaker, stronger) strength
 OUTSIDE_EFFECTS = {
     "maxwell_relaxation": (0.25, 0.5),
     "delayed_reflex": (0.1, 0.25),
+    "contact_stop": (1.0, 3.0),
+    "dahl_friction": (8.0, 15.0),
 }
 EFFECTS = {**LIBRARY_EFFECTS, **OUTSIDE_EFFECTS}
 STRENGTH_UNITS = {"stiffness_softening": "1", "quadratic_damping": "N*s^2/m^2",
                   "coulomb_friction": "N", "strain_stiffening": "1",
-                  "maxwell_relaxation": "1 (spring k_M / k)", "delayed_reflex": "1 (gain g)"}
+                  "maxwell_relaxation": "1 (spring k_M / k)", "delayed_reflex": "1 (gain g)",
+                  "contact_stop": "1 (stop stiffness / k)", "dahl_friction": "N"}
+CONTACT_U_M, CONTACT_SMOOTH_M, DAHL_X_M = 0.012, 0.0005, 0.001
 
 
 # ------------------------------------------------------------------------ protocol
@@ -258,12 +267,19 @@ def simulate_trial(structure, effect: str | None, strength: float, protocol: Pro
                 f += w["maxwell_relaxation"] * k * (u - z)
             if w["delayed_reflex"]:
                 f += w["delayed_reflex"] * k * delayed_u(tt - REFLEX_DELAY_S)
-            return list(structure.rhs(y, force, f)) + [(u - z) / MAXWELL_TAU_S]
+            if w["contact_stop"]:
+                f += w["contact_stop"] * k * CONTACT_SMOOTH_M * np.logaddexp(0.0, (u - CONTACT_U_M) / CONTACT_SMOOTH_M)
+            dahl = 0.0
+            if w["dahl_friction"]:   # the state moves only where it is planted: the null stays bit for bit
+                zd = y[ns + 1]
+                f += w["dahl_friction"] * zd
+                dahl = (v / DAHL_X_M) * (1.0 - zd * np.sign(v))
+            return list(structure.rhs(y, force, f)) + [(u - z) / MAXWELL_TAU_S, dahl]
         return rhs
 
     grid = np.arange(0.0, protocol.duration_s, SEGMENT_S)
     breaks = np.unique(np.round(np.concatenate([grid, protocol.corners(), [protocol.duration_s]]), 12))
-    y = np.zeros(ns + 1)
+    y = np.zeros(ns + 2)
     out = np.empty(t.size)
     for a, b in zip(breaks[:-1], breaks[1:]):
         sol = solve_ivp(rhs_factory(0.5 * (a + b)), (a, b), y, method="RK45", rtol=rtol,
@@ -311,7 +327,9 @@ def make_case(structure: str, effect: str | None = None, strength: float = 0.0,
         "noise_scale": noise_scale, "seed": seed,
         "protocol": {**asdict(protocol), "release_s": protocol.release},
         "constants": {"u_ref_m": U_REF_M, "coulomb_v_eps_m_per_s": COULOMB_V_EPS,
-                      "maxwell_tau_s": MAXWELL_TAU_S, "reflex_delay_s": REFLEX_DELAY_S},
+                      "maxwell_tau_s": MAXWELL_TAU_S, "reflex_delay_s": REFLEX_DELAY_S,
+                      "contact_u_m": CONTACT_U_M, "contact_smooth_m": CONTACT_SMOOTH_M,
+                      "dahl_presliding_m": DAHL_X_M},
         "peak_compliance_mm_per_N": [float(np.abs(disp[k]).max() * 1e3 / lv)
                                      for k, lv in enumerate(protocol.force_levels_N)],
     }

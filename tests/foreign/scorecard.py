@@ -28,6 +28,8 @@ import human_truth as ht  # noqa: E402
 
 LOW_NOISE, HIGH_NOISE = 1.0, 3.0
 RULE_SHARE, RULE_CHI2_DROP = 0.5, 25.0   # the held-out rule of docs/diagnosis.md, step 5
+# The kit's name for a planted effect where it names that physics otherwise (linear elements).
+KIT_NAME = {"maxwell_relaxation": "viscoelastic_relaxation", "delayed_reflex": "reflex_feedback"}
 
 
 def cases(quick: bool) -> list[dict]:
@@ -70,8 +72,11 @@ def score_case(case: dict, report: dict, wall_s: float) -> dict:
     base = report["baseline"]
     ranking = report["ranking"]
     top = ranking[0] if ranking else None
-    planted = next((r for r in ranking if r["effect"] == case["effect"]), None)
+    expected = KIT_NAME.get(case["effect"], case["effect"])
+    planted = next((r for r in ranking if r["effect"] == expected), None)
     reported = report["missing_effect"]
+    stage = report.get("linear_stage") or {}
+    named = (stage.get("linear_elements") or {}).get(stage.get("chosen"))
     rep_entry = next((r for r in ranking if r["effect"] == reported), None) if reported else None
     row = {
         **case,
@@ -82,12 +87,21 @@ def score_case(case: dict, report: dict, wall_s: float) -> dict:
         "heldout_chi2_per_dof": _f(base.get("heldout_chi2_per_dof")),
         "noise_sd_mm": None if base.get("noise_sd") is None else 1e3 * float(base["noise_sd"]),
         "missing_effect": reported,
-        "top": None if top is None else top["effect"],
+        "expected": expected,
+        "missing_effects": [m["effect"] for m in report.get("missing_effects", [])],
+        "linear_baseline": stage.get("chosen"),
+        "top": named["effect"] if named is not None else (None if top is None else top["effect"]),
         "top_heldout_excess_explained": None if top is None else _f(top.get("heldout_excess_explained")),
         "top_rejected_because": None if top is None else top.get("rejected_because"),
         "wall_s": wall_s,
     }
-    if planted is not None:
+    if named is not None and named["effect"] == reported:  # a linear element: the stage's rule
+        row["reported_passes_rule_recomputed"] = named["heldout_chi2_drop"] >= RULE_CHI2_DROP
+    if named is not None and named["effect"] == expected:
+        row.update({"fitted_strength": _f(named["strength"]), "fitted_ci95": named["ci95"],
+                    "heldout_error_with": _f(named["heldout_error"]),
+                    "shape_parameter": _f(named.get("time_constant_s", named.get("latency_s")))})
+    elif planted is not None:
         row.update({
             "fitted_strength": _f(planted["strength"]),
             "fitted_ci95": planted.get("ci95"),
@@ -155,6 +169,7 @@ def summarise(rows: list[dict]) -> dict:
         return r.get("heldout_excess_explained") is not None and r["heldout_excess_explained"] >= 0.5
 
     said = {}
+    named_right = sum(r["missing_effect"] == r.get("expected") for r in out_lib)
     for r in out_lib:
         said[r["missing_effect"] or "none"] = said.get(r["missing_effect"] or "none", 0) + 1
     return {
@@ -162,6 +177,7 @@ def summarise(rows: list[dict]) -> dict:
         "null_false_alarms": _rate(sum(r["missing_effect"] is not None for r in nulls), len(nulls)),
         "null_chi2_per_dof": [round(r["chi2_per_dof"], 2) for r in nulls],
         "null_chi2_le_2": _rate(sum(r["chi2_per_dof"] <= 2 for r in nulls), len(nulls)),
+        "null_any_effect_named": _rate(sum(bool(r.get("missing_effects")) for r in nulls), len(nulls)),
         "library_top1": _rate(sum(r["top"] == r["effect"] for r in lib), len(lib)),
         "library_top1_low_noise": _rate(sum(r["top"] == r["effect"] for r in lib_low), len(lib_low)),
         "library_reported": _rate(sum(r["missing_effect"] == r["effect"] for r in lib), len(lib)),
@@ -172,11 +188,12 @@ def summarise(rows: list[dict]) -> dict:
         "library_wrong_effect_reported": _rate(
             sum(r["missing_effect"] not in (None, r["effect"]) for r in lib), len(lib)),
         "outside_reported_as_library_effect": _rate(
-            sum(r["missing_effect"] is not None for r in out_lib), len(out_lib)),
+            sum(r["missing_effect"] not in (None, r.get("expected")) for r in out_lib), len(out_lib)),
         "outside_reported_failing_rule_recomputed": _rate(
             sum(r["missing_effect"] is not None and not r.get("reported_passes_rule_recomputed")
                 for r in out_lib), len(out_lib)),
         "outside_what_is_said": said,
+        "outside_named_right": _rate(named_right, len(out_lib)),
         "wall_s_median": round(statistics.median(walls), 1) if walls else None,
         "wall_s_max": round(max(walls), 1) if walls else None,
         "wall_le_60s": _rate(sum(w <= 60 for w in walls), len(walls)),
