@@ -1,9 +1,11 @@
-"""report.md's section on the linear stage (:mod:`trunklab.datagen.diagnosis.linear_stage`).
+"""report.md's sections on the linear stage and on discovery.
 
 Contract: :func:`linear_stage_markdown(report) -> list[str]` renders report.json's
-``linear_stage`` (absent: no lines): every linear structure tried with its chi^2/dof on the
-fitting and held-out levels, the one chosen and why, the superposition test, and the linear
-element named, if any.
+``linear_stage`` (:mod:`trunklab.datagen.diagnosis.linear_stage`; absent: no lines): every
+linear structure tried with its chi^2/dof on the fitting and held-out levels, the one chosen
+and why, the superposition test, and the linear element named, if any.
+:func:`discovered_markdown(report) -> str` renders ``discovered``
+(:mod:`trunklab.datagen.diagnosis.discovery`; absent: ""), the terms no candidate held.
 """
 
 from __future__ import annotations
@@ -48,3 +50,24 @@ def linear_stage_markdown(report: dict) -> list[str]:
             f"{m['frequency_hz']:.3g} Hz, damping {m['damping_ratio']:.3g}, static compliance "
             f"{m['static_compliance_mm_per_N']:.3g} mm/N" for m in approx["modes"]) + "."]
     return lines + [""]
+
+
+def discovered_markdown(report: dict) -> str:
+    if "discovered" not in report:
+        return ""
+    found = report["discovered"]
+    lines = ["", "## Discovered: what no candidate holds", ""]
+    if found is None:
+        lines.append("Sparse regression of the last model's misfit over physical force terms at T8 "
+                     "found no term that lowers the held-out chi^2 by 25 (discovered: null).")
+        return "\n".join(lines) + "\n"
+    lines += ["| term | kind | coefficient | 95 % interval | time constant s |", "|---|---|---|---|---|"]
+    for t in found["terms"]:
+        lines.append(f"| `{t['term']}` | {t['kind']} | {_fmt(t['coefficient'], '.4g')} {t.get('units', '')} | "
+                     f"[{_fmt(t['ci95'][0], '.3g')}, {_fmt(t['ci95'][1], '.3g')}] | {_fmt(t.get('time_constant_s'))} |")
+    lines += ["", f"Held-out error {_fmt(found['heldout_error_before'], '.4g')} -> {_fmt(found['heldout_error'], '.4g')}"
+              f" ({_fmt(found['heldout_excess_explained'], '.2f')} of the misfit beyond noise explained)."]
+    if found.get("effect_file"):
+        lines += ["", f"`{found['effect_file']}` is the memoryless part as a plug-in effect: edit it and pass it "
+                  "back with `trunklab diagnose human --effects " + found["effect_file"] + "` to refit it."]
+    return "\n".join(lines) + "\n"

@@ -80,6 +80,7 @@ def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = T
     accepted effects (:mod:`trunklab.datagen.diagnosis.stepwise`)."""
     from trunklab.datagen.diagnosis.stepwise import MAX_STEPS, stepwise
 
+    from trunklab.datagen.diagnosis.discovery import discover
     from trunklab.datagen.diagnosis.linear_stage import choose_chain, linear_stage
 
     steps = MAX_STEPS if max_steps is None else max_steps
@@ -93,6 +94,12 @@ def run_loop(adapter: DiagnosisModel, add: str | None = None, progress: bool = T
         reports = [chain(fe)] + ([] if approximation is None else [chain(approximation)])
         report = choose_chain(reports, stage, fe)
         report["linear_stage"] = stage
+        final, x = report.pop("_final_model")
+        for other in reports:
+            other.pop("_final_model", None)
+        # What no candidate holds: the last model's misfit, by sparse regression over
+        # physical force terms, judged on the held-out levels (None: nothing passes).
+        report["discovered"] = discover(final, x)
         return report
 
 

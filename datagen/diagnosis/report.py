@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP
-from trunklab.datagen.diagnosis.linear_report import linear_stage_markdown
+from trunklab.datagen.diagnosis.linear_report import discovered_markdown, linear_stage_markdown
 from trunklab.datagen.diagnosis.metrics import linear_trend
 from trunklab.datagen.diagnosis.plots import plot_residual_map, plot_signals
 
@@ -46,6 +46,10 @@ def print_scorecard(figures: dict, json_path: str | None) -> int:
 def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    if result.get("discovered"):
+        from trunklab.datagen.diagnosis.discovery import write_discovered_effect
+
+        write_discovered_effect(result["discovered"], out / "discovered_effect.py")
     report = clean_for_json(result)
     (out / "report.json").write_text(json.dumps(report, indent=2))
     curves = result["_curves"]
@@ -58,6 +62,7 @@ def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> d
     if report.get("missing_effects"):
         plot_error_steps(report, out / "error_steps.png")
         markdown += steps_markdown(report)
+    markdown += discovered_markdown(report)
     (out / "report.md").write_text(markdown)
     return report
 

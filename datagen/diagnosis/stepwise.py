@@ -35,6 +35,8 @@ step's own; the last model's held-out error is ``heldout_error_joint`` of the re
 
 from __future__ import annotations
 
+import numpy as np
+
 from trunklab.datagen.diagnosis.decide import MIN_HELDOUT_CHI2_DROP, decide, estimate_reasons
 from trunklab.datagen.effects import make_effect
 
@@ -75,6 +77,7 @@ def _jointly_material(report: dict, adapter, last: dict, final_heldout_error: fl
 
 def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
     accepted, steps, stage, current, after_first = [], [], report, adapter, None
+    stage_on_current = True  # the last diagnosis ran on the model with every accepted effect
     while True:
         effect, probation = stage["missing_effect"], False
         if effect is None and stage is report and max_steps > 1:
@@ -88,9 +91,11 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
         w = stage["with_effect"]
         base_x = [w["parameters"][n] for n in current.base_names] if w is not None and w["effect"] == effect else None
         current = current.with_accepted(effect, accepted[-1]["strength"], base_x)
+        stage_on_current = False
         if not current.candidates or len(accepted) >= max_steps:
             break  # nothing left to try, or as many effects as asked for
         stage = run(current)
+        stage_on_current = True
         after_first = stage if after_first is None else after_first
     if len(accepted) >= 2:
         _joint(accepted, stage, steps)
@@ -102,7 +107,28 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
             _promote(report, accepted[0], after_first)
     report["missing_effects"] = accepted
     report["steps"] = steps
+    report["_final_model"] = _final_model(current, stage, stage_on_current, bool(accepted))
     return report
+
+
+def _final_model(current, stage: dict, on_current: bool, any_accepted: bool):
+    """(adapter, parameters) of the last model: every accepted effect in it (none where the
+    probation failed and nothing was kept), for what follows the search (discovery)."""
+    if not any_accepted:
+        while current.accepted:  # a probation that failed: back to the model without it
+            current = _without_last(current)
+    source = stage["baseline"]["parameters"] if on_current else (stage.get("with_effect") or {}).get("parameters", {})
+    x = np.array([float(source.get(n, x0)) for n, x0 in zip(current.base_names, current.base_x0)])
+    return current, x
+
+
+def _without_last(adapter):
+    import copy
+
+    out = copy.copy(adapter)
+    out.accepted = adapter.accepted[:-1]
+    out.base_x0 = adapter.base_x0[:-1]
+    return out
 
 
 def _joint(accepted: list[dict], last: dict, steps: list[dict]) -> None:

@@ -1,9 +1,13 @@
 """Discovery of missing T8 force terms, on foreign truth data only (tests/foreign/human_truth.py).
 
-Each case: a foreign trunk's measurement file, the linear stage's baseline (its fitted
-approximation where it replaces the FE), then :func:`discover`. The planted strengths in
-physical units: strain stiffening s k / u_ref^2 = 0.25 * 6847.8 / 0.02^2 = 4.28e6 N/m^3;
-quadratic damping 800 N s^2/m^2.
+Each case: a foreign one-mass trunk's measurement file, a linear baseline, then
+:func:`discover`. The baseline is the linear stage's (its fitted approximation where it
+replaces the FE) for the planted nonlinear effects; for the null file and the Maxwell
+element it is a plain fitted one-mode approximation: the linear stage tries every order and
+linear element there (minutes on a null file), and its relaxation element would take the
+Maxwell element in itself. Planted strengths in physical units: strain stiffening
+s k / u_ref^2 = 0.25 * 6847.8 / 0.02^2 = 4.28e6 N/m^3; quadratic damping 800 N s^2/m^2; the
+Maxwell spring s k = 0.5 * 6847.8 = 3424 N/m, its time constant 0.2 s.
 """
 
 from __future__ import annotations
@@ -22,23 +26,46 @@ import human_truth as ht  # noqa: E402
 SHORT = ht.Protocol(force_levels_N=(60.0, 80.0, 100.0, 120.0, 140.0), duration_s=1.2, sample_rate_hz=500.0)
 
 
+def one_mode_baseline(adapter):
+    """A fitted one-mode approximation, no linear element, started at the FE's dominant mode."""
+    from trunklab.datagen.diagnosis.fitting import FitProblem, fit
+    from trunklab.datagen.diagnosis.linear_approximation import ModalApproximation
+    from trunklab.datagen.diagnosis.linear_stage import static_compliance
+
+    fit_units, _ = adapter.split()
+    row = adapter.structure.rows(adapter.base_x0)
+    read = row.phi if row.output is None else row.output
+    i = int(np.argmax(row.phi * read / row.omega**2))
+    structure = ModalApproximation(1, static_compliance(adapter, fit_units), adapter.dt_s)
+    x0 = np.array([0.95, row.omega[i] / (2 * np.pi), row.zeta[i], 0.0, 0.05])
+    model = adapter.with_structure(structure, x0)
+    result = fit(FitProblem(model.base_names, x0, model.base_lower, model.base_upper, model.base_step,
+                            lambda X: model.predict(fit_units, X, None, np.zeros(len(X))),
+                            adapter.data(fit_units), adapter.sigma), max_nfev=60)
+    return adapter.with_structure(structure, result.x)
+
+
 @pytest.fixture(scope="module")
 def discovered(tmp_path_factory):
-    """discover() on the linear stage's baseline of a foreign case, once per case."""
+    """discover() on a baseline of a foreign sdof case, once per case."""
     from trunklab.datagen.diagnosis.linear_stage import linear_stage
     from trunklab.datagen.diagnosis.run import load_human_measurements
 
     cache = {}
 
-    def get(effect, strength):
-        if (effect, strength) not in cache:
+    def get(effect, strength, baseline="linear_stage"):
+        key = (effect, strength, baseline)
+        if key not in cache:
             path, _ = ht.write_case(tmp_path_factory.mktemp("case") / "m.csv", "sdof", effect, strength,
                                     protocol=SHORT)
             adapter, _ = load_human_measurements(path)
-            fe, approx, _ = linear_stage(adapter)
-            model = approx or fe
-            cache[effect, strength] = (discover(model, model.base_x0), model)
-        return cache[effect, strength]
+            if baseline == "linear_stage":
+                fe, approx, _ = linear_stage(adapter)
+                model = approx or fe
+            else:
+                model = one_mode_baseline(adapter)
+            cache[key] = (discover(model, model.base_x0), model)
+        return cache[key]
 
     return get
 
@@ -48,6 +75,8 @@ def isolated_effect_registry():
     """A plug-in loaded here must not become a diagnosis candidate in another test."""
     from trunklab.datagen.effects import base, plugins
 
+    base.effect_names()  # the built-in families registered first: a snapshot of an empty
+    # registry would unregister them for every later test of this process
     registry, loaded, modules = dict(base._REGISTRY), dict(plugins._LOADED), set(sys.modules)
     yield
     base._REGISTRY.clear()
@@ -89,8 +118,19 @@ def test_quadratic_damping_is_found_with_its_coefficient(discovered):
 
 
 def test_null_file_discovers_nothing(discovered):
-    result, _ = discovered(None, 0.0)
+    result, _ = discovered(None, 0.0, baseline="one_mode")
     assert result is None
+
+
+def test_maxwell_element_is_found_as_a_relaxation_at_its_time_constant(discovered):
+    # The baseline's stiffness is refitted beside the terms, so the Maxwell force
+    # k_M (u - z) shows as -k_M z (relax_u) or k_M (u - z) (relax_v): either way k_M, 0.2 s.
+    result, _ = discovered("maxwell_relaxation", 0.5, baseline="one_mode")
+    assert result is not None
+    top = result["terms"][0]
+    assert top["kind"] == "relaxation" and top["time_constant_s"] == pytest.approx(0.2)
+    assert abs(abs(top["coefficient"]) - 3424.0) < 0.3 * 3424.0
+    assert result["heldout_excess_explained"] >= 0.5
 
 
 def test_discovered_effect_file_loads_and_is_the_discovered_force(discovered, tmp_path,

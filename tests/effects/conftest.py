@@ -10,6 +10,8 @@ from trunklab.datagen.effects import base, plugins
 
 @pytest.fixture(autouse=True)
 def isolated_effect_registry():
+    base.effect_names()  # the built-in families registered first: a snapshot of an empty
+    # registry would unregister them for every later test of this process
     registry, loaded, modules = dict(base._REGISTRY), dict(plugins._LOADED), set(sys.modules)
     yield
     base._REGISTRY.clear()
