@@ -308,7 +308,8 @@ def written_keys(family_module: str) -> dict[str, set[str]]:
                 for target in node.targets:
                     if isinstance(target, ast.Subscript) and isinstance(target.value, ast.Name) \
                             and target.value.id == name and isinstance(target.slice, ast.Constant) \
-                            and target.slice.value not in ("missing_effect", "with_effect", "_curves"):
+                            and target.slice.value not in ("missing_effect", "with_effect") \
+                            and not target.slice.value.startswith("_"):  # private, stripped
                         top.add(target.slice.value)
     ranking = _method_keys(outcome, "CandidateOutcome", "to_json") | _method_keys(family, None, "candidate_fields")
     with_effect = _method_keys(outcome, "WithEffect", "to_json")
