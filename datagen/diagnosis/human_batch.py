@@ -97,8 +97,13 @@ def simulate_rows(rows: list[ModalRow], terms, forces, dt_s) -> np.ndarray:
             out[g] = np.einsum("n,tnk->tk", read, q) + row.flexibility * forces
             if row.output_rate is not None:
                 out[g] += np.einsum("n,tnk->tk", row.output_rate, modal_velocity(q, dt_s))
-    if active:
-        out[active] = _nonlinear(rows, active, terms, forces, dt_s).reshape(len(active), T, n_t)
+    # Rows whose every term has a closed form take the compiled recursion; the rest (a
+    # plug-in among their terms) the Python one, so one plug-in slows only its own rows.
+    compiled = [g for g in active if _kernel_terms([g], terms) is not None]
+    python = [g for g in active if g not in compiled]
+    for part in (compiled, python):
+        if part:
+            out[part] = _nonlinear(rows, part, terms, forces, dt_s).reshape(len(part), T, n_t)
     return out
 
 

@@ -90,6 +90,9 @@ def score_case(case: dict, report: dict, wall_s: float) -> dict:
         "expected": expected,
         "missing_effects": [m["effect"] for m in report.get("missing_effects", [])],
         "linear_baseline": stage.get("chosen"),
+        "discovered": [(t["kind"], t["term"], round(t["coefficient"], 4))
+                       for t in (report.get("discovered") or {}).get("terms", [])],
+        "discovered_excess_explained": _f((report.get("discovered") or {}).get("heldout_excess_explained")),
         "top": named["effect"] if named is not None else (None if top is None else top["effect"]),
         "top_heldout_excess_explained": None if top is None else _f(top.get("heldout_excess_explained")),
         "top_rejected_because": None if top is None else top.get("rejected_because"),
