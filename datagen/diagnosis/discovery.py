@@ -88,13 +88,18 @@ def library(dt_s: float) -> list[Term]:
     def one(kind):
         return (kind, kind)
 
+    def dissipative(kind):
+        # A force along v that feeds energy in (a negative coefficient) is no damping or
+        # friction: the misfit of something else, named "other".
+        return (kind, "other")
+
     terms = [
-        Term("u", one("linear_stiffness"), "N/m", None, lambda u, v, dt: u, "u"),
-        Term("v", one("viscous"), "N s/m", None, lambda u, v, dt: v, "v"),
+        Term("u", one("other"), "N/m", None, lambda u, v, dt: u, "u"),
+        Term("v", dissipative("viscous"), "N s/m", None, lambda u, v, dt: v, "v"),
         Term("u^3", ("stiffening", "softening"), "N/m^3", None, lambda u, v, dt: u**3, "u**3"),
-        Term("v|v|", one("quadratic_damping"), "N s^2/m^2", None, lambda u, v, dt: v * np.abs(v),
+        Term("v|v|", dissipative("quadratic_damping"), "N s^2/m^2", None, lambda u, v, dt: v * np.abs(v),
              "v * np.abs(v)"),
-        Term("tanh(v/5 mm/s)", one("dry_friction"), "N", None,
+        Term("tanh(v/5 mm/s)", dissipative("dry_friction"), "N", None,
              lambda u, v, dt: np.tanh(v / FRICTION_V_EPS_M_PER_S), f"np.tanh(v / {FRICTION_V_EPS_M_PER_S!r})"),
     ]
     for tau in RELAXATION_TIME_CONSTANTS_S:

@@ -211,15 +211,24 @@ def _fmt(x, spec=".3g"):
     return str(x)
 
 
+def _discovered(r: dict) -> str:
+    terms = r.get("discovered") or []
+    if not terms:
+        return "none"
+    share = r.get("discovered_excess_explained")
+    return "; ".join(f"{kind} {term} {coef:.3g}" for kind, term, coef in terms) + (
+        "" if share is None else f" ({share:.2f})")
+
+
 def table(rows: list[dict]) -> str:
     head = ("| structure | planted | strength | noise | chi2/dof | error | held-out error | "
             "reported | ranked first | strength refitted [95 % CI] | held-out error with | "
-            "excess explained | wall s |")
+            "excess explained | discovered | wall s |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         if "failed" in r:
             lines.append(f"| {r['structure']} | {r['effect'] or 'none'} | {r['strength']:g} | "
-                         f"x{r['noise_scale']:g} | failed: {r['failed']} |" + " |" * 8
+                         f"x{r['noise_scale']:g} | failed: {r['failed']} |" + " |" * 9
                          + f" {r['wall_s']:.1f} |")
             continue
         ci = r.get("fitted_ci95")
@@ -230,7 +239,7 @@ def table(rows: list[dict]) -> str:
             f"{_fmt(r['chi2_per_dof'])} | {_fmt(r['error'])} | {_fmt(r['heldout_error'])} | "
             f"{r['missing_effect'] or 'none'} | {r['top'] or '-'} | {refit} | "
             f"{_fmt(r.get('heldout_error_with'))} | {_fmt(r.get('heldout_excess_explained'), '.2f')} | "
-            f"{r['wall_s']:.1f} |")
+            f"{_discovered(r)} | {r['wall_s']:.1f} |")
     return "\n".join(lines)
 
 
