@@ -191,7 +191,7 @@ def _batched_t8_force(slots, stiffness):
             # One call for all rows of a class, each row's strength passed to the hook: the
             # effects' forces are elementwise (a hook that is not falls back to one call per row).
             groups.append([slice(None) if whole else index, cls, strength[index],
-                           HumanEffectContext(stiffness[index]), True])
+                           HumanEffectContext(stiffness[index]), True, cls(0.0)])
 
     def per_row(cls, strengths, context, u, v):
         k = np.broadcast_to(context.static_t8_stiffness_N_per_m, u.shape)
@@ -200,10 +200,10 @@ def _batched_t8_force(slots, stiffness):
         return tuple(np.concatenate([np.broadcast_to(p[j], (1,)) for p in parts]) for j in range(3))
 
     def call(group, u, v):
-        _, cls, strengths, context, vectorised = group
+        _, cls, strengths, context, vectorised, instance = group
         if vectorised:
             try:
-                return cls(0.0).force_with_derivatives(strengths, u, v, context)
+                return instance.force_with_derivatives(strengths, u, v, context)
             except (TypeError, ValueError):
                 group[4] = False
         return per_row(cls, strengths, context, u, v)
