@@ -124,7 +124,7 @@ def choose_chain(reports: list[dict], summary: dict, fe_adapter) -> dict:
     scale = float(data @ data)
     chi2 = [_final_heldout_rss(r, scale) / fe_adapter.sigma**2 for r in reports]
     pick = 1 if len(reports) == 2 and chi2[1] <= chi2[0] - MIN_HELDOUT_CHI2_DROP else 0
-    summary["searches"] = [{"baseline": r["linear_stage_baseline"] if "linear_stage_baseline" in r else name,
+    summary["searches"] = [{"baseline": name,
                             "missing_effects": [m["effect"] for m in r.get("missing_effects", [])],
                             "final_heldout_chi2_per_dof": c / max(data.size, 1)}
                            for r, c, name in zip(reports, chi2, (summary["fe_name"], summary["approximation_name"]))]

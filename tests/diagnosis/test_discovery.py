@@ -70,23 +70,6 @@ def discovered(tmp_path_factory):
     return get
 
 
-@pytest.fixture
-def isolated_effect_registry():
-    """A plug-in loaded here must not become a diagnosis candidate in another test."""
-    from trunklab.datagen.effects import base, plugins
-
-    base.effect_names()  # the built-in families registered first: a snapshot of an empty
-    # registry would unregister them for every later test of this process
-    registry, loaded, modules = dict(base._REGISTRY), dict(plugins._LOADED), set(sys.modules)
-    yield
-    base._REGISTRY.clear()
-    base._REGISTRY.update(registry)
-    plugins._LOADED.clear()
-    plugins._LOADED.update(loaded)
-    for name in set(sys.modules) - modules:
-        if name.startswith("trunklab_plugin_"):
-            del sys.modules[name]
-
 
 def test_relaxation_memory_is_the_maxwell_springs_extension():
     # A displacement ramp u = t: the Maxwell spring stretches by tau (1 - exp(-t / tau)).
