@@ -1,13 +1,12 @@
 """Physical linear elements at T8 that a linear baseline may be missing: a relaxation, a reflex.
 
-Contract: :class:`WithLinearElement(base, element, parameter=None)` is a baseline structure
+Contract: :class:`WithLinearElement(base, element)` is a baseline structure
 (names, bounds, steps, ``rows(x)``, and ``terms(x)``, the element's force at T8 for the
 compiled modal Newmark, :mod:`trunklab.datagen.human.nonlinear_kernel`) made of a structure
 ``base`` (the FE trunk or a fitted modal approximation) and one element of
 :data:`ELEMENTS`, nested: strength 0 is ``base`` exactly. The element's shape parameter (the
 relaxation's time constant, the reflex's latency) is fitted beside the strength, started
-from each value of the element's grid, or held at ``parameter`` where given (an element
-whose ``profiled`` flag is set is profiled on its grid instead of fitted).
+from each value of the element's grid.
 
 - ``viscoelastic_relaxation``: a Maxwell branch from T8 to ground, a spring s k in series
   with a dashpot s k tau (k the static T8 stiffness): a force that follows a displacement
@@ -34,16 +33,15 @@ class Element:
     kind: int
     parameter_name: str
     parameter_range: tuple[float, float]
-    grid: tuple[float, ...]  # shape parameters the stage starts the fit at (or profiles at)
-    profiled: bool  # the parameter is held on the grid, not fitted
+    grid: tuple[float, ...]  # shape parameters the stage starts the fit at
     strength_range: tuple[float, float] = (0.0, 5.0)
 
 
 ELEMENTS = {
     "viscoelastic_relaxation": Element(kernel.RELAXATION, "time_constant_s", (0.01, 5.0),
-                                       (0.05, 0.2, 0.8), profiled=False),
+                                       (0.05, 0.2, 0.8)),
     "reflex_feedback": Element(kernel.DELAYED_FEEDBACK, "latency_s", (0.0, 0.3),
-                               (0.02, 0.05, 0.08, 0.12), profiled=False),
+                               (0.02, 0.05, 0.08, 0.12)),
 }
 
 
@@ -61,22 +59,15 @@ class ElementForce:
 class WithLinearElement:
     """``base`` plus one element of :data:`ELEMENTS` (module docstring)."""
 
-    def __init__(self, base, element: str, parameter: float | None = None):
+    def __init__(self, base, element: str):
         self.base, self.element = base, element
         spec = ELEMENTS[element]
         self.spec = spec
-        self.fixed = parameter
         self.name = f"{base.name}+{element}"
-        names = base.names + (element,)
-        lower = np.append(base.lower, spec.strength_range[0])
-        upper = np.append(base.upper, spec.strength_range[1])
-        step = np.append(base.step, 1e-3)
-        if parameter is None:
-            names += (f"{element}_{spec.parameter_name}",)
-            lower = np.append(lower, spec.parameter_range[0])
-            upper = np.append(upper, spec.parameter_range[1])
-            step = np.append(step, 1e-4)
-        self.names, self.lower, self.upper, self.step = names, lower, upper, step
+        self.names = base.names + (element, f"{element}_{spec.parameter_name}")
+        self.lower = np.concatenate([base.lower, [spec.strength_range[0], spec.parameter_range[0]]])
+        self.upper = np.concatenate([base.upper, [spec.strength_range[1], spec.parameter_range[1]]])
+        self.step = np.concatenate([base.step, [1e-3, 1e-4]])
 
     def label(self) -> str:
         base = self.base.label() if hasattr(self.base, "label") else "calibrated FE trunk"
@@ -85,8 +76,7 @@ class WithLinearElement:
     def _split(self, x):
         x = np.asarray(x, float)
         p = len(self.base.names)
-        parameter = self.fixed if self.fixed is not None else float(x[p + 1])
-        return x[:p], float(x[p]), parameter
+        return x[:p], float(x[p]), float(x[p + 1])
 
     def rows(self, x):
         return self.base.rows(self._split(x)[0])
@@ -97,12 +87,13 @@ class WithLinearElement:
 
     def describe(self, x) -> dict:
         base_x, strength, parameter = self._split(x)
-        out = {"effect": self.element, "strength": strength, self.spec.parameter_name: parameter,
-               "parameter_profiled": self.fixed is not None}
+        out = {"effect": self.element, "strength": strength, self.spec.parameter_name: parameter}
         if hasattr(self.base, "describe"):
             out["base"] = self.base.describe(base_x)
         return out
 
     def start(self, base_x, strength: float = 0.2, parameter: float | None = None) -> np.ndarray:
-        x = np.append(np.asarray(base_x, float), strength)
-        return x if self.fixed is not None else np.append(x, parameter)
+        """Parameters from ``base_x``, the element at ``strength`` and its shape parameter
+        (default: the first of its grid)."""
+        shape = self.spec.grid[0] if parameter is None else parameter
+        return np.append(np.asarray(base_x, float), [strength, shape])

@@ -181,22 +181,12 @@ def superposition(adapter) -> dict:
 
 def _element_fits(adapter, fit_units, base, base_x, base_name: str) -> list[tuple]:
     """Each element of :data:`~trunklab.datagen.diagnosis.linear_elements.ELEMENTS` on the
-    fitted structure ``base``: (adapter, fit, figures, structure) of its best start or
-    profiled parameter."""
+    fitted structure ``base``: (adapter, fit, figures, structure) of its best start."""
     out = []
     for element, spec in ELEMENTS.items():
-        if spec.profiled:
-            trials = [(WithLinearElement(base, element, value), None) for value in spec.grid]
-        else:
-            trials = [(WithLinearElement(base, element), spec.grid)]
-        best = None
-        for structure, grid in trials:
-            starts = [structure.start(base_x)] if grid is None else [structure.start(base_x, parameter=g)
-                                                                    for g in grid]
-            candidate, result = _best_fit(adapter, fit_units, structure, starts)
-            if best is None or result.rss < best[1].rss:
-                best = (candidate, result, structure)
-        candidate, result, structure = best
+        structure = WithLinearElement(base, element)
+        starts = [structure.start(base_x, parameter=g) for g in spec.grid]
+        candidate, result = _best_fit(adapter, fit_units, structure, starts)
         figures = _figures(adapter, candidate, result, structure.label(), f"{base_name}+{element}")
         out.append((candidate, result, figures, structure))
     return out
