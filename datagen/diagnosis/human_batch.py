@@ -209,6 +209,8 @@ def _batched_t8_force(slots, stiffness):
         return per_row(cls, strengths, context, u, v)
 
     def t8_force(u, v):
+        if len(groups) == 1 and isinstance(groups[0][0], slice):  # one class on every row
+            return tuple(np.broadcast_to(x, u.shape) for x in call(groups[0], u, v))
         force, d_du, d_dv = np.zeros_like(u), np.zeros_like(u), np.zeros_like(u)
         for group in groups:
             index = group[0]

@@ -68,6 +68,19 @@ class HumanEffect(Effect):
         :meth:`force` unless an effect gives them in closed form."""
         u, v = np.asarray(displacement_m, dtype=float), np.asarray(velocity_m_per_s, dtype=float)
         hu, hv = FD_DISPLACEMENT_M, FD_VELOCITY_M_PER_S
+        # The five points in one call: an elementwise force broadcasts over a leading axis,
+        # and a plug-in's cost in the Newmark step is its calls' overhead, not their size. A
+        # force written for scalars, which cannot take the stack, gets the five calls.
+        shape = np.broadcast_shapes(u.shape, v.shape)
+        lead = (5,) + (1,) * len(shape)
+        try:
+            stacked = np.asarray(self.force(
+                strength, u + np.array([0.0, hu, -hu, 0.0, 0.0]).reshape(lead),
+                v + np.array([0.0, 0.0, 0.0, hv, -hv]).reshape(lead), context))
+        except (TypeError, ValueError):
+            stacked = None
+        if stacked is not None and stacked.shape == (5,) + shape:
+            return stacked[0], (stacked[1] - stacked[2]) / (2 * hu), (stacked[3] - stacked[4]) / (2 * hv)
         f = self.force(strength, u, v, context)
         d_du = (self.force(strength, u + hu, v, context) - self.force(strength, u - hu, v, context)) / (2 * hu)
         d_dv = (self.force(strength, u, v + hv, context) - self.force(strength, u, v - hv, context)) / (2 * hv)
