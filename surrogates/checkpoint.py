@@ -8,16 +8,21 @@ Layout of ``CKPT_DIR``:
   the output basis of :mod:`trunklab.surrogates.basis`),
   written by ``torch.save`` and read back only with ``torch.load(weights_only=True)`` so a
   checkpoint can never run code;
-- ``metrics.json``: the loss curves, the early-stopping epoch and the held-out metrics.
+- ``metrics.json``: the loss curves, the early-stopping epoch and the held-out metrics of
+  training (evaluation never writes into a checkpoint; it is an input).
 
-:func:`load_surrogate` refuses a checkpoint whose format or database schema version this
-package does not read, with an :class:`InputError`.
+:func:`save_checkpoint` writes the three files into a hidden sibling folder and renames it
+into place. :func:`load_surrogate` refuses, with one :class:`InputError`, a checkpoint whose
+format or database schema version this package does not read, and any malformed one:
+config.json not UTF-8 or not a JSON object, a missing spec or tensor, tensors whose shapes do
+not fit the spec, NaN or infinite weights, a truncated weights.pt.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -79,7 +84,35 @@ class Surrogate:
 
 
 def save_checkpoint(out_dir: Path, surrogate: Surrogate, metrics: dict) -> None:
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """Write the checkpoint into a hidden sibling folder and rename it into place whole: a
+    failed or killed write leaves the previous checkpoint at ``out_dir`` as it was."""
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.tmp")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        _write_checkpoint(staging, surrogate, metrics)
+        _swap_into_place(staging, out_dir)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _swap_into_place(staging: Path, out_dir: Path) -> None:
+    if not out_dir.exists():
+        os.replace(staging, out_dir)
+        return
+    previous = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.old")
+    os.replace(out_dir, previous)
+    try:
+        os.replace(staging, out_dir)
+    except OSError:
+        os.replace(previous, out_dir)  # put the old checkpoint back
+        raise
+    shutil.rmtree(previous, ignore_errors=True)
+
+
+def _write_checkpoint(out_dir: Path, surrogate: Surrogate, metrics: dict) -> None:
     state = {k: v.detach().cpu() for k, v in surrogate.net.state_dict().items()}
     tensors = {
         "state_dict": state,
@@ -106,35 +139,29 @@ def _atomic(path: Path, write) -> None:
 
 
 def load_surrogate(ckpt_dir: str | Path, device: str = "cpu") -> Surrogate:
+    """Read a checkpoint; it is an input, so nothing in it is written or trusted: every
+    malformation (encoding, structure, tensor shapes, non-finite weights, truncation) is one
+    :class:`InputError` naming the file and what is wrong."""
     root = Path(ckpt_dir)
     config_path, weights_path = root / "config.json", root / "weights.pt"
     if not config_path.is_file() or not weights_path.is_file():
         raise InputError(f"--ckpt {ckpt_dir}: not a checkpoint (config.json or weights.pt missing)")
-    try:
-        config = json.loads(config_path.read_text())
-    except json.JSONDecodeError:
-        raise InputError(f"--ckpt {ckpt_dir}: config.json is not valid JSON") from None
-    if config.get("format") != CHECKPOINT_FORMAT:
-        raise InputError(
-            f"--ckpt {ckpt_dir}: checkpoint format {config.get('format')!r} is not "
-            f"{CHECKPOINT_FORMAT}"
-        )
-    version = config.get("database", {}).get("schema_version")
-    if version not in SUPPORTED_SCHEMA_VERSIONS:
-        raise InputError(
-            f"--ckpt {ckpt_dir}: trained on database schema_version {version!r}; this "
-            f"version reads {', '.join(SUPPORTED_SCHEMA_VERSIONS)}"
-        )
-    spec = SurrogateSpec.from_config(config["spec"])
+    config = _read_config(config_path, ckpt_dir)
+    spec = _spec_of(config, ckpt_dir)
     try:
         tensors = torch.load(weights_path, map_location="cpu", weights_only=True)
     except Exception as exc:  # unpickling refused or a corrupt file: both are bad input
         raise InputError(f"--ckpt {ckpt_dir}: weights.pt cannot be read safely ({exc.__class__.__name__})") from None
-    if not isinstance(tensors, dict) or "output_basis" not in tensors:
-        raise InputError(f"--ckpt {ckpt_dir}: weights.pt has no output_basis")
+    tensors = _checked_tensors(tensors, spec, ckpt_dir)
     basis = tensors["output_basis"].numpy()
     net = SurrogateNet(spec.n_inputs, basis.shape[0], spec.hidden)
-    net.load_state_dict(tensors["state_dict"])
+    try:
+        net.load_state_dict(tensors["state_dict"])
+    except (RuntimeError, KeyError, TypeError) as exc:
+        first = str(exc).strip().splitlines()
+        detail = first[1].strip() if len(first) > 1 else (first[0] if first else "")
+        raise InputError(f"--ckpt {ckpt_dir}: weights.pt does not fit the network of config.json "
+                         f"({detail[:160]})") from None
     net.to(device).eval()
     return Surrogate(
         spec=spec,
@@ -144,3 +171,87 @@ def load_surrogate(ckpt_dir: str | Path, device: str = "cpu") -> Surrogate:
         config=config,
         output_basis=basis,
     )
+
+
+def _read_config(config_path: Path, ckpt_dir) -> dict:
+    try:
+        config = json.loads(config_path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(f"--ckpt {ckpt_dir}: config.json is not UTF-8 text") from None
+    except (json.JSONDecodeError, RecursionError):
+        raise InputError(f"--ckpt {ckpt_dir}: config.json is not valid JSON") from None
+    except OSError as exc:
+        raise InputError(f"--ckpt {ckpt_dir}: cannot read config.json ({exc.strerror})") from None
+    if not isinstance(config, dict):
+        raise InputError(f"--ckpt {ckpt_dir}: config.json holds a JSON {type(config).__name__}, "
+                         "not an object")
+    if config.get("format") != CHECKPOINT_FORMAT:
+        raise InputError(
+            f"--ckpt {ckpt_dir}: checkpoint format {config.get('format')!r} is not "
+            f"{CHECKPOINT_FORMAT}"
+        )
+    database = config.get("database")
+    version = database.get("schema_version") if isinstance(database, dict) else None
+    if version not in SUPPORTED_SCHEMA_VERSIONS:
+        raise InputError(
+            f"--ckpt {ckpt_dir}: trained on database schema_version {version!r}; this "
+            f"version reads {', '.join(SUPPORTED_SCHEMA_VERSIONS)}"
+        )
+    for key, kind in (("split", dict), ("spec", dict)):
+        if not isinstance(config.get(key), kind):
+            raise InputError(f"--ckpt {ckpt_dir}: config.json has no {key!r} object")
+    if not isinstance(database.get("content_sha256"), str):
+        raise InputError(f"--ckpt {ckpt_dir}: config.json database.content_sha256 is missing")
+    return config
+
+
+#: Bounds on a network read from a config: a checkpoint must not make us allocate terabytes.
+MAX_LAYERS, MAX_WIDTH = 64, 16384
+
+
+def _spec_of(config: dict, ckpt_dir) -> SurrogateSpec:
+    try:
+        spec = SurrogateSpec.from_config(config["spec"])
+        widths = [int(b.width) for b in (*spec.inputs, *spec.outputs)]
+        hidden = [int(h) for h in spec.hidden]
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise InputError(f"--ckpt {ckpt_dir}: config.json spec is malformed "
+                         f"({exc.__class__.__name__}: {str(exc)[:120]})") from None
+    if not spec.inputs or not spec.outputs or not hidden or len(hidden) > MAX_LAYERS or any(
+            not 1 <= w <= MAX_WIDTH for w in hidden) or any(not 1 <= w <= 10**7 for w in widths):
+        raise InputError(f"--ckpt {ckpt_dir}: config.json spec has empty or out-of-range "
+                         f"blocks or layers (hidden {hidden[:4]}, at most {MAX_LAYERS} layers of "
+                         f"{MAX_WIDTH})")
+    return spec
+
+
+def _checked_tensors(tensors, spec: SurrogateSpec, ckpt_dir) -> dict:
+    where = f"--ckpt {ckpt_dir}: weights.pt"
+    if not isinstance(tensors, dict):
+        raise InputError(f"{where} holds a {type(tensors).__name__}, not a dict of tensors")
+    names = ("state_dict", "input_mean", "input_scale", "output_mean", "output_scale", "output_basis")
+    missing = [n for n in names if n not in tensors]
+    if missing:
+        raise InputError(f"{where} has no {missing[0]}")
+    state = tensors["state_dict"]
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise InputError(f"{where}: state_dict is not a dict of tensors")
+    arrays = {n: tensors[n] for n in names[1:]}
+    if not all(isinstance(v, torch.Tensor) for v in arrays.values()):
+        raise InputError(f"{where}: the normalisation statistics and output_basis must be tensors")
+    basis = arrays["output_basis"]
+    shapes = {"input_mean": (spec.n_inputs,), "input_scale": (spec.n_inputs,),
+              "output_mean": (spec.n_outputs,), "output_scale": (spec.n_outputs,)}
+    for name, shape in shapes.items():
+        if tuple(arrays[name].shape) != shape:
+            raise InputError(f"{where}: {name} has shape {tuple(arrays[name].shape)}, the spec "
+                             f"needs {shape}")
+    if basis.ndim != 2 or basis.shape[1] != spec.n_outputs or not 1 <= basis.shape[0] <= spec.n_outputs:
+        raise InputError(f"{where}: output_basis has shape {tuple(basis.shape)}, the spec needs "
+                         f"(k, {spec.n_outputs}) with 1 <= k <= {spec.n_outputs}")
+    for name, value in (*arrays.items(), *((f"state_dict.{k}", v) for k, v in state.items())):
+        if value.is_floating_point() and not bool(torch.isfinite(value).all()):
+            raise InputError(f"{where}: {name} holds NaN or infinite values")
+    if bool((arrays["input_scale"] == 0).any()) or bool((arrays["output_scale"] == 0).any()):
+        raise InputError(f"{where}: a normalisation scale is zero")
+    return tensors

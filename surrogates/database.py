@@ -5,7 +5,10 @@ and ``stats.json``. Its Arrow schema carries the key-value metadata ``trunklab.s
 ``trunklab.model`` (human|elephant), ``trunklab.inputs``, ``trunklab.outputs`` and
 ``trunklab.series`` (JSON lists of column names) and ``trunklab.provenance`` (JSON).
 :func:`open_database` checks that contract and returns a :class:`Database`; every violation is
-an :class:`~trunklab.datagen.errors.InputError` naming the field.
+an :class:`~trunklab.datagen.errors.InputError` naming the field. Every scan verifies the
+shards' Parquet page checksums; ``open_database(path, verify=True)`` (what training and
+evaluation use) first checks every shard's bytes against the database's ledger and card
+(:func:`trunklab.datagen.io.ledger.verify_database`).
 """
 
 from __future__ import annotations
@@ -63,27 +66,40 @@ class Database:
         return column in self.schema.names
 
 
+_VERIFIED_PARQUET = ds.ParquetFileFormat(
+    default_fragment_scan_options=ds.ParquetFragmentScanOptions(page_checksum_verification=True))
+
+
 def _dataset(path: Path) -> ds.Dataset:
     # Only finished *.parquet shards count: README.md, stats.json and the temporary names
     # shards are written under before their atomic rename are not data.
     shards = sorted(
         str(p) for p in path.rglob("*.parquet") if not p.name.startswith((".", "_"))
     )
-    return ds.dataset(
-        shards,
-        format="parquet",
-        partitioning=ds.partitioning(flavor="hive"),
-        partition_base_dir=str(path),
-    )
+    try:
+        return ds.dataset(
+            shards,
+            format=_VERIFIED_PARQUET,
+            partitioning=ds.partitioning(flavor="hive"),
+            partition_base_dir=str(path),
+        )
+    except (OSError, pa.ArrowException) as exc:
+        raise InputError(f"--db {path}: a shard is not readable Parquet "
+                         f"({str(exc).splitlines()[0][:160]})") from None
 
 
-def open_database(path: str | Path, expect_model: str | None = None) -> Database:
-    """Read and check a database's metadata; ``expect_model`` rejects the other model."""
+def open_database(path: str | Path, expect_model: str | None = None, verify: bool = False) -> Database:
+    """Read and check a database's metadata; ``expect_model`` rejects the other model;
+    ``verify`` checks every shard against the ledger and the card first."""
     root = Path(path)
     if not root.is_dir():
         raise InputError(f"--db {path}: not a directory")
     if not any(root.rglob("*.parquet")):
         raise InputError(f"--db {path}: no Parquet shards in the database directory")
+    if verify:
+        from trunklab.datagen.io.ledger import verify_database
+
+        verify_database(root)
     dataset = _dataset(root)
     schema = dataset.schema
     raw = {k.decode(): v.decode() for k, v in (schema.metadata or {}).items()}
@@ -92,7 +108,10 @@ def open_database(path: str | Path, expect_model: str | None = None) -> Database
         import pyarrow.parquet as pq
 
         first = sorted(root.rglob("*.parquet"))[0]
-        raw = {k.decode(): v.decode() for k, v in (pq.read_schema(first).metadata or {}).items()}
+        try:
+            raw = {k.decode(): v.decode() for k, v in (pq.read_schema(first).metadata or {}).items()}
+        except (OSError, pa.ArrowException, UnicodeDecodeError):
+            raise InputError(f"--db {path}: {first.name} is not readable Parquet") from None
     meta = {k[len(_META_PREFIX):]: v for k, v in raw.items() if k.startswith(_META_PREFIX)}
 
     version = meta.get("schema_version")

@@ -12,7 +12,12 @@
 - for elephant-inverse, ``curvature_mae_surrogate`` and ``curvature_mae_linear_laws`` per
   segment: both force sets drive the physics on the same held-out trials and the reached
   curvature is compared with the desired one (:mod:`trunklab.surrogates.drive`);
-- ``plot``: a PNG of surrogate against physics.
+- ``plot``: a PNG of surrogate against physics, where ``plot_path`` asks for one.
+
+The checkpoint is an input: evaluation writes nothing into it (a read-only checkpoint is
+evaluated as any other), only the plot where ``plot_path`` points; the CLI writes the
+result where ``--json`` points. The database is verified against its ledger and card first
+(:func:`trunklab.datagen.io.ledger.verify_database`): a damaged or foreign shard is refused.
 
 The held-out set is the checkpoint's test split, re-derived from the sample ids, so it holds
 only samples the network never saw when the database is the one it was trained on
@@ -26,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from trunklab.datagen.errors import InputError
-from trunklab.surrogates.checkpoint import load_surrogate, write_metrics
+from trunklab.surrogates.checkpoint import load_surrogate
 from trunklab.surrogates.data import SampleSplit, load_split
 from trunklab.surrogates.database import open_database
 from trunklab.surrogates.metrics import heldout_errors, per_sample_error, region_errors
@@ -58,7 +63,7 @@ def evaluate_surrogate(
     """
     surrogate = load_surrogate(ckpt_dir)
     spec = surrogate.spec
-    db = open_database(db_dir)
+    db = open_database(db_dir, verify=True)
     trained_on = surrogate.config["database"]
     if db.model != spec.model:
         raise InputError(
@@ -113,10 +118,10 @@ def evaluate_surrogate(
 
     from trunklab.surrogates.plots import plot_against_physics
 
-    plot = Path(plot_path) if plot_path else Path(ckpt_dir) / "eval.png"
-    plot_against_physics(spec, truth, prediction, result, plot)
-    result["plot"] = str(plot)
-    write_metrics(Path(ckpt_dir), {**_read_metrics(ckpt_dir), "eval": _jsonable(result)})
+    result["plot"] = None
+    if plot_path:
+        plot_against_physics(spec, truth, prediction, result, Path(plot_path))
+        result["plot"] = str(plot_path)
     if keep_arrays:
         result["arrays"] = {"truth": truth, "prediction": prediction}
     return result
@@ -126,18 +131,12 @@ def _first_rows(columns: dict, n: int) -> dict:
     return {k: v[:n] for k, v in columns.items()}
 
 
-def _read_metrics(ckpt_dir) -> dict:
-    import json
-
-    path = Path(ckpt_dir) / "metrics.json"
-    return json.loads(path.read_text()) if path.is_file() else {}
-
-
-def _jsonable(value):
+def jsonable(value):
+    """``value`` with numpy scalars and arrays as plain Python, ``arrays`` dropped."""
     if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items() if k != "arrays"}
+        return {k: jsonable(v) for k, v in value.items() if k != "arrays"}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):

@@ -8,6 +8,11 @@ is a sum of relative errors. Early stopping keeps the weights of the best valida
 and stops after ``patience`` epochs without improvement. The training split is streamed each
 epoch unless it fits in ``cache_limit_bytes``; then it is kept in memory (same result,
 faster).
+
+Before any work the output is checked (:func:`check_checkpoint_out`: a folder this process
+may write, empty or holding a checkpoint, never some other folder) and the database is
+verified against its ledger and card; the checkpoint is written whole or not at all
+(:func:`trunklab.surrogates.checkpoint.save_checkpoint`).
 """
 
 from __future__ import annotations
@@ -40,6 +45,22 @@ DEFAULT_EPOCHS = {
     "elephant-forward": 400,
     "elephant-inverse": 400,
 }
+
+
+MAX_SEED = 2**32 - 1  # numpy and torch both take it; a negative seed neither
+MAX_EPOCHS = 1_000_000
+
+
+def check_checkpoint_out(out_dir) -> None:
+    """``--out`` may be created, or is empty, or holds a checkpoint (which is replaced whole
+    when training succeeds); anything else is refused before any work."""
+    from trunklab.datagen.errors import InputError
+    from trunklab.datagen.io.preflight import check_output_dir
+
+    out = Path(out_dir)
+    check_output_dir(out, "--out", staged_beside=True)
+    if out.is_dir() and any(out.iterdir()) and not (out / "config.json").is_file():
+        raise InputError(f"--out {out}: not empty and holds no checkpoint; choose another --out")
 
 
 @dataclass(frozen=True)
@@ -197,12 +218,15 @@ def train_surrogate(
     cfg = config or TrainConfig()
     if epochs is None:
         epochs = DEFAULT_EPOCHS.get(model_name, cfg.epochs)
-    cfg = replace(cfg, seed=seed, epochs=int(epochs))
-    if cfg.epochs < 1:
-        from trunklab.datagen.errors import InputError
+    from trunklab.datagen.errors import InputError
 
-        raise InputError(f"--epochs {cfg.epochs}: must be at least 1")
-    db = open_database(db_dir)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"--seed {seed}: expected an integer in [0, 2**32 - 1]")
+    cfg = replace(cfg, seed=seed, epochs=int(epochs))
+    if not 1 <= cfg.epochs <= MAX_EPOCHS:
+        raise InputError(f"--epochs {cfg.epochs}: must lie in [1, {MAX_EPOCHS}]")
+    check_checkpoint_out(out_dir)
+    db = open_database(db_dir, verify=True)
     spec = build_spec(model_name, db)
     fractions = split_for(db, cfg.val_fraction, cfg.test_fraction)
     input_norm, output_norm, counts = split_statistics(db, spec, fractions)
@@ -237,7 +261,12 @@ def train_surrogate(
         "heldout": test_errors,
         "history": fitted.history,
     }
-    save_checkpoint(Path(out_dir), surrogate, metrics)
+    try:
+        save_checkpoint(Path(out_dir), surrogate, metrics)
+    except OSError as exc:
+        from trunklab.datagen.io.preflight import write_error
+
+        raise write_error("--out", out_dir, exc, "the previous checkpoint, if any, is unchanged") from None
     return metrics
 
 

@@ -9,6 +9,10 @@ the model's adapter (``sweeps/adapters``). ``[plugins] modules = [...]`` names t
 Python files (relative to the definition's folder) that define the user's own effects; only
 those are imported, before ``[parameters]`` and ``[effects]`` are read, and the sweep's
 workers import the same list before their first shard.
+
+A definition is bounded before anything is allocated: at most :data:`MAX_SAMPLE_POINTS`
+sampled points (after the ``saltelli`` expansion), :data:`MAX_ROWS` rows (points ×
+conditions) and :data:`MAX_SHARDS` shards; the seed lies in [0, 2**63 - 1].
 """
 
 from __future__ import annotations
@@ -28,6 +32,12 @@ from trunklab.sweeps.samplers import SAMPLERS
 DEFAULT_SEED = 0
 DEFAULT_SAMPLER = "sobol"
 DEFAULT_SHARD_SIZE = 16
+#: A sweep plans every sample's inputs in memory (about 1 kB each) before it runs, and the
+#: fastest engine computes about 150 samples/s: a million is some 2 hours on 2 cores.
+MAX_SAMPLE_POINTS = 1_000_000
+MAX_ROWS = 10_000_000
+MAX_SHARDS = 100_000
+MAX_SEED = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -59,6 +69,13 @@ class Definition:
         """Parameters that vary, in definition order: the sampler's dimensions."""
         return [n for n, d in self.parameters if not isinstance(d, Fixed)]
 
+    @property
+    def n_points(self) -> int:
+        """Samples the sweep draws: ``n_samples``, or N·(d + 2) for ``saltelli``."""
+        from trunklab.sweeps.samplers import n_points
+
+        return n_points(self.sampler, self.n_samples, len(self.swept))
+
     def distribution(self, name: str) -> Distribution:
         return dict(self.parameters)[name]
 
@@ -83,10 +100,11 @@ def parse_definition(data: dict, path: Path, sha256: str, adapter: Adapter | Non
     adapter = adapter or get_adapter(model)
     name = sweep.take_str("name", default=path.stem)
     description = sweep.take_str("description", default="")
-    n_samples = sweep.take_int("n_samples", minimum=1)
-    seed = sweep.take_int("seed", default=DEFAULT_SEED, minimum=0)
+    n_samples = sweep.take_int("n_samples", minimum=1, maximum=MAX_SAMPLE_POINTS)
+    seed = sweep.take_int("seed", default=DEFAULT_SEED, minimum=0, maximum=MAX_SEED)
     sampler = sweep.take_str("sampler", default=DEFAULT_SAMPLER, choices=SAMPLERS)
-    shard_size = sweep.take_int("shard_size", default=DEFAULT_SHARD_SIZE, minimum=1)
+    shard_size = sweep.take_int("shard_size", default=DEFAULT_SHARD_SIZE, minimum=1,
+                                maximum=MAX_SAMPLE_POINTS)
     sweep.done()
     plugins = _load_plugins(top.take_table("plugins"), path)
 
@@ -104,12 +122,30 @@ def parse_definition(data: dict, path: Path, sha256: str, adapter: Adapter | Non
     task = adapter.parse_task(top.take_table("task"))
     outputs = adapter.parse_outputs(top.take_table("outputs"))
     top.done()
-    return Definition(
+    definition = Definition(
         path=str(path), sha256=sha256, name=name, description=description, model=model,
         n_samples=n_samples, seed=seed, sampler=sampler, shard_size=shard_size,
         parameters=parameters, correlations=correlations, effects=effects, plugins=plugins,
         base=base, task=task, outputs=outputs,
     )
+    _check_size(definition, adapter, sweep)
+    return definition
+
+
+def _check_size(definition: Definition, adapter: Adapter, sweep: Table) -> None:
+    """The sweep's size from its counts alone, before a single sample is drawn."""
+    points = definition.n_points
+    if points > MAX_SAMPLE_POINTS:
+        raise sweep.error("n_samples", f"{points:,} sampled points (with {len(definition.swept)} "
+                          f"swept parameters) exceed the limit of {MAX_SAMPLE_POINTS:,}")
+    rows = points * len(adapter.conditions(definition))
+    if rows > MAX_ROWS:
+        raise sweep.error("n_samples", f"{rows:,} rows (samples × conditions) exceed the limit "
+                          f"of {MAX_ROWS:,}")
+    shards = -(-points // definition.shard_size)
+    if shards > MAX_SHARDS:
+        raise sweep.error("shard_size", f"{shards:,} shards exceed the limit of {MAX_SHARDS:,}; "
+                          "use a larger shard_size")
 
 
 def _load_plugins(table: Table, path: Path) -> tuple[str, ...]:

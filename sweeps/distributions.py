@@ -91,7 +91,10 @@ class LogNormal:
         return self.median * np.exp(self.sigma * ndtri(np.clip(u, _U_LO, _U_HI)))
 
     def support(self) -> tuple[float, float]:
-        spread = math.exp(TAIL_SIGMAS * self.sigma)
+        try:
+            spread = math.exp(TAIL_SIGMAS * self.sigma)
+        except OverflowError:
+            spread = math.inf
         return self.median / spread, self.median * spread
 
 
@@ -167,7 +170,21 @@ def parse_distribution(table: Table) -> Distribution:
         total = sum(weights)
         dist = Choice(values, tuple(w / total for w in weights))
     table.done()
+    _check_finite(table, dist)
     return dist
+
+
+def _check_finite(table: Table, dist: Distribution) -> None:
+    """Draws must be finite numbers: a spread that overflows float64 is refused here, named,
+    instead of turning into inf, NaN or an OverflowError later."""
+    if getattr(dist, "is_label", False):
+        return
+    lo, hi = dist.support()
+    if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(hi - lo)) or (
+            dist.kind == "lognormal" and lo == 0.0):
+        key = {"normal": "std", "lognormal": "sigma"}.get(dist.kind, "hi")
+        raise table.error(key, f"draws would reach [{lo:g}, {hi:g}], beyond float64's range; "
+                          "the spread is too large")
 
 
 def describe(dist: Distribution) -> dict:

@@ -5,12 +5,21 @@ runner writes them. Workers only compute: they return Arrow tables and never tou
 output directory, so a Dask cluster needs no shared filesystem and a killed sweep never
 leaves a half-written shard. The result of a shard depends only on its task, so the engine
 and the worker count cannot change the data.
+
+Pool workers die with the sweep: each asks the kernel for SIGKILL when its parent dies
+(Linux ``PR_SET_PDEATHSIG``) and, where that is unavailable, watches its parent's pid from a
+daemon thread. A ``kill -9`` or SIGTERM of ``sweep run`` leaves no idle worker behind.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing
+import os
+import signal
+import threading
+import time
 import warnings
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -54,11 +63,33 @@ def iter_serial(tasks: list[ShardTask]) -> Iterator[tuple[int, pa.Table]]:
         yield compute_shard(task)
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: end this worker when the sweep process that started it ends."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        armed = libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        armed = False
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+    if not armed:
+        def watch():
+            while os.getppid() == parent_pid:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True, name="trunklab-parent-watch").start()
+
+
 def iter_pool(tasks: list[ShardTask], workers: int) -> Iterator[tuple[int, pa.Table]]:
     """Start the pool now (before the caller opens its progress bar, so no other thread of
     ours exists when the workers fork) and yield shards as they finish."""
     # fork: workers inherit the imported model code instead of re-importing it per process.
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_die_with_parent, initargs=(os.getpid(),))
     futures = [pool.submit(compute_shard, task) for task in tasks]
 
     def results():

@@ -58,7 +58,8 @@ class Table:
             raise self.error(key, f"{value!r} is not one of {', '.join(choices)}")
         return value
 
-    def take_int(self, key: str, default: Any = _MISSING, minimum: int | None = None):
+    def take_int(self, key: str, default: Any = _MISSING, minimum: int | None = None,
+                 maximum: int | None = None):
         value = self._take(key, default)
         if value is None and default is None:
             return None
@@ -66,6 +67,8 @@ class Table:
             raise self.error(key, f"expected an integer, got {value!r}")
         if minimum is not None and value < minimum:
             raise self.error(key, f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise self.error(key, f"must be <= {maximum:,}, got {value:,}")
         return value
 
     def take_float(self, key: str, default: Any = _MISSING):

@@ -33,16 +33,18 @@ class ShardTask:
     conditions: tuple[dict, ...]
 
 
-def unit_points(definition: Definition) -> np.ndarray:
+def unit_points(definition: Definition, first: int | None = None) -> np.ndarray:
     swept = definition.swept
-    u = unit_samples(definition.sampler, definition.n_samples, len(swept), definition.seed)
+    u = unit_samples(definition.sampler, definition.n_samples, len(swept), definition.seed, first)
     u = np.clip(u, _U_EPS, 1.0 - _U_EPS)
     return couple(u, correlation_matrix(swept, list(definition.correlations)))
 
 
-def sample_columns(definition: Definition, adapter: Adapter) -> dict[str, np.ndarray]:
-    """Input columns of every sample (length n_points), ``sample_id`` first."""
-    u = unit_points(definition)
+def sample_columns(definition: Definition, adapter: Adapter, first: int | None = None
+                   ) -> dict[str, np.ndarray]:
+    """Input columns of every sample (length n_points), ``sample_id`` first; with ``first``,
+    of the first samples only (the same values as in the whole sweep)."""
+    u = unit_points(definition, first)
     n = u.shape[0]
     columns: dict[str, np.ndarray] = {"sample_id": np.arange(n, dtype=np.int64)}
     swept = definition.swept

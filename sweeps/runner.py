@@ -3,23 +3,31 @@
 The runner validates everything before it writes anything (definition, derived inputs, the
 output directory, the engine options), records a manifest, computes the missing shards on
 the chosen engine, writes each one atomically as it arrives, and writes the dataset card
-once every shard is present. ``resume=True`` recomputes only the shards that are missing or
-unreadable, so a sweep killed at any point completes with every row exactly once.
+once every shard is present. Each shard's sha256, definition hash, seed and index go into
+the ledger (:mod:`trunklab.datagen.io.ledger`) as it is written. ``resume=True`` keeps only
+the shards whose bytes match their ledger line for this very definition and seed, and
+recomputes (naming it on stderr) every other one, so a sweep killed at any point completes
+with every row exactly once and a damaged or foreign shard is never certified. A full disk
+is one line (an :class:`InputError`), the shards already written left whole and recorded.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.io.card import write_card
 from trunklab.datagen.io.provenance import git_commit, package_version
 from trunklab.datagen.io.schema import SCHEMA_VERSION
+from trunklab.datagen.io.ledger import append_entry, read_ledger, shard_entry, shard_mismatch
+from trunklab.datagen.io.preflight import check_output_dir, write_error
 from trunklab.datagen.io.shards import (
-    complete_shards,
+    DATA_DIR,
     read_manifest,
     remove_temporaries,
+    shard_files,
     shard_path,
     write_atomic_bytes,
     write_manifest,
@@ -30,6 +38,10 @@ from trunklab.sweeps.definition import Definition, load_definition
 from trunklab.sweeps.distributions import describe
 from trunklab.sweeps.execution import connect, iter_dask, iter_pool, iter_serial
 from trunklab.sweeps.plan import rows_per_shard, shard_tasks
+
+
+#: Local pool processes; each forks the whole model, so thousands would exhaust the machine.
+MAX_WORKERS = 256
 
 
 def provenance(definition: Definition, adapter: Adapter) -> dict:
@@ -82,6 +94,33 @@ def check_out_dir(out: Path, manifest: dict, resume: bool) -> None:
         raise InputError(f"--out {out}: already holds this sweep; pass --resume to complete it")
 
 
+def verified_shards(out: Path, definition: Definition, expected_rows: dict[int, int],
+                    notice=None) -> set[int]:
+    """Indices of the shards on disk that match their ledger line for this definition and
+    seed; every other shard is reported to ``notice`` (default: stderr) and left to recompute.
+    A Parquet file under ``data/`` that is no shard of this sweep is refused: readers would
+    read it as data."""
+    notice = notice or (lambda line: print(line, file=sys.stderr))
+    names = {shard_path(out, i).name for i in expected_rows}
+    for stray in shard_files(out):
+        if stray.name not in names:
+            raise InputError(f"--out {out}: {DATA_DIR}/{stray.name} is not a shard of this sweep; "
+                             "move it away and rerun")
+    ledger = read_ledger(out) or {}
+    done = set()
+    for index, n_rows in expected_rows.items():
+        path = shard_path(out, index)
+        if not path.exists():
+            continue
+        file = path.relative_to(out).as_posix()
+        why = shard_mismatch(out, ledger.get(index), file, n_rows, definition.sha256, definition.seed)
+        if why is None:
+            done.add(index)
+        else:
+            notice(f"trunklab sweep: {file}: {why}; recomputing it")
+    return done
+
+
 def run_sweep(
     definition_path: str | Path,
     out_dir: str | Path,
@@ -93,24 +132,29 @@ def run_sweep(
 ) -> Path:
     """Run a sweep into ``out_dir`` and return it. ``workers=1`` computes in this process,
     ``workers>1`` on a local process pool, ``scheduler`` on a Dask cluster."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"--workers: expected an integer >= 1, got {workers!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise InputError(f"--workers: expected an integer in [1, {MAX_WORKERS}], got {workers!r}")
     definition = load_definition(definition_path, adapter)
     adapter = adapter or get_adapter(definition.model)
+    out = Path(out_dir)
+    check_output_dir(out)  # before the samples are drawn: a bad --out costs nothing
     tasks = shard_tasks(definition, adapter)
     schema = adapter.layout(definition).arrow_schema(provenance(definition, adapter))
-    out = Path(out_dir)
     manifest = manifest_of(definition, tasks)
     check_out_dir(out, manifest, resume)
     client = connect(scheduler) if scheduler else None  # a bad address fails before any write
 
-    out.mkdir(parents=True, exist_ok=True)
-    remove_temporaries(out)
-    write_manifest(out, manifest)
-    # The definition travels with its data: its bytes hash to the provenance's
-    # definition_sha256, so the database can be regenerated (or its physics rerun) from itself.
-    write_atomic_bytes(out / "definition.toml", Path(definition.path).read_bytes())
-    done = complete_shards(out, rows_per_shard(tasks))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        remove_temporaries(out)
+        write_manifest(out, manifest)
+        # The definition travels with its data: its bytes hash to the provenance's
+        # definition_sha256, so the database can be regenerated (or its physics rerun) from itself.
+        write_atomic_bytes(out / "definition.toml", Path(definition.path).read_bytes())
+    except OSError as exc:
+        raise write_error("--out", out, exc) from None
+    expected_rows = rows_per_shard(tasks)
+    done = verified_shards(out, definition, expected_rows)
     todo = [t for t in tasks if t.index not in done]
     if client is not None:
         results = iter_dask(todo, client)
@@ -124,11 +168,28 @@ def run_sweep(
 
     n_todo = sum(len(t.samples) for t in todo)
     sizes = {t.index: len(t.samples) for t in todo}
-    with progress_bar(total=n_todo, unit="sample", desc=definition.name, enabled=progress) as bar:
-        for index, table in results:
-            write_shard(table.replace_schema_metadata(schema.metadata), shard_path(out, index))
-            bar.update(sizes[index])
-    write_card(out, title=definition.name, description=definition.description)
+    n_written = len(done)
+    try:
+        with progress_bar(total=n_todo, unit="sample", desc=definition.name, enabled=progress) as bar:
+            for index, table in results:
+                path = shard_path(out, index)
+                try:
+                    write_shard(table.replace_schema_metadata(schema.metadata), path)
+                    append_entry(out, shard_entry(out, index, path, expected_rows[index],
+                                                  definition.sha256, definition.seed))
+                except OSError as exc:
+                    raise write_error("--out", out, exc, f"{n_written} of {len(tasks)} shards are "
+                                      "written and recorded; make room and rerun with --resume") from None
+                n_written += 1
+                bar.update(sizes[index])
+    finally:
+        if hasattr(results, "close"):
+            results.close()  # stop the pool now, not when the generator is collected
+    try:
+        write_card(out, title=definition.name, description=definition.description)
+    except OSError as exc:
+        raise write_error("--out", out, exc, "every shard is written and recorded; make room "
+                          "and rerun with --resume to write the card") from None
     return out
 
 

@@ -3,12 +3,18 @@
 - ``train --db DIR --model NAME --out CKPT_DIR [--epochs N] [--seed S] [--json OUT]``
 - ``eval --ckpt CKPT_DIR --db DIR --json OUT`` (held-out errors, speedup over the physics)
 
+Both verify the database against its ledger and card before any work and check their output
+paths first. ``eval`` treats the checkpoint as an input: it writes only ``--json`` (and the
+plot, beside it by default), each to a temporary sibling renamed into place.
+
 Registration is cheap: torch and the surrogates package load only when a command runs.
 """
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 from pathlib import Path
 
 from trunklab.datagen.families import FAMILIES
@@ -40,14 +46,25 @@ def register(subparsers) -> None:
 
 
 def _write_json(path: str, payload: dict) -> None:
+    from trunklab.datagen.io.preflight import write_error
+    from trunklab.datagen.io.shards import write_atomic_bytes
+
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(payload, indent=2))
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic_bytes(out, json.dumps(payload, indent=2).encode())
+    except OSError as exc:
+        raise write_error("--json", out, exc) from None
 
 
 def _train(args) -> int:
+    from trunklab.datagen.io.preflight import check_output_file
     from trunklab.surrogates import train_surrogate
+    from trunklab.surrogates.train import check_checkpoint_out
 
+    check_checkpoint_out(args.out)
+    if args.json:
+        check_output_file(args.json, "--json")
     metrics = train_surrogate(
         args.db, args.model, args.out, epochs=args.epochs, seed=args.seed, progress=not args.quiet
     )
@@ -59,10 +76,27 @@ def _train(args) -> int:
 
 
 def _eval(args) -> int:
+    from trunklab.datagen.io.preflight import check_output_file
     from trunklab.surrogates import evaluate_surrogate
+    from trunklab.surrogates.evaluate import jsonable
 
     plot = args.plot or str(Path(args.json).with_suffix(".png"))
-    result = evaluate_surrogate(args.ckpt, args.db, plot_path=plot)
-    _write_json(args.json, result)
+    check_output_file(args.json, "--json")
+    check_output_file(plot, "--plot")
+    staged_plot = Path(plot).with_name(f".{Path(plot).name}.{os.getpid()}.tmp.png")
+    from trunklab.datagen.io.preflight import write_error
+
+    try:
+        try:
+            result = evaluate_surrogate(args.ckpt, args.db, plot_path=staged_plot)
+            result["plot"] = plot
+            os.replace(staged_plot, plot)
+        except OSError as exc:
+            if exc.errno not in (errno.ENOSPC, errno.EDQUOT) and not staged_plot.exists():
+                raise
+            raise write_error("--plot", plot, exc) from None
+        _write_json(args.json, jsonable(result))  # last: the JSON says the run succeeded
+    finally:
+        staged_plot.unlink(missing_ok=True)
     print(json.dumps({"heldout": result["heldout"], "speedup_vs_physics": result["speedup_vs_physics"]}, indent=2))
     return 0

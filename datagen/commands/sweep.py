@@ -56,6 +56,12 @@ def _run(args) -> int:
     stats = json.loads((out / "stats.json").read_text())
     print(f"{out}: {stats['n_rows']} rows ({stats['n_ok']} ok, {stats['n_failed']} not ok), "
           f"content_sha256 {stats['content_sha256']}")
+    if stats["n_rows"] and not stats["n_ok"]:
+        import sys
+
+        # Failures are data, but a database with no usable row is worth one line.
+        print(f"trunklab sweep: warning: every row failed ({stats['status_counts']}); see the "
+              "`reason` column", file=sys.stderr)
     return 0
 
 
@@ -78,9 +84,11 @@ def describe_definition(path: str, first: int = 5) -> dict:
     definition = load_definition(path)
     adapter = get_adapter(definition.model)
     specs = adapter.parameter_specs()
-    columns = sample_columns(definition, adapter)
+    # Only the samples shown are drawn: the counts follow from the definition, so a huge
+    # n_samples costs nothing here.
+    columns = sample_columns(definition, adapter, first=first)
     conditions = adapter.conditions(definition)
-    n_samples = len(columns["sample_id"])
+    n_samples = definition.n_points
     layout = adapter.layout(definition)
     parameters = {}
     for name, dist in definition.parameters:

@@ -57,7 +57,7 @@ def surrogate_step(name: str, model: str):
         metrics = train_surrogate(db, name, ckpt, epochs=EPOCHS["quick" if ctx.quick else "full"],
                                   seed=ctx.seed, progress=ctx.progress,
                                   on_epoch=epoch_logger(ctx.stream, name))
-        evaluation = evaluate_surrogate(ckpt, db, keep_arrays=True,
+        evaluation = evaluate_surrogate(ckpt, db, keep_arrays=True, plot_path=ctx.out_dir / f"eval_{name}.png",
                                         timing_repeats=1 if ctx.quick else 3)
         arrays = evaluation.pop("arrays")
         columns = _scalar_columns(arrays["truth"], arrays["prediction"])

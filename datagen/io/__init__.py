@@ -1,7 +1,9 @@
-"""Parquet databases: schema and metadata, atomic shards, dataset card, streaming readers."""
+"""Parquet databases: schema and metadata, atomic shards, the shard ledger, dataset card,
+streaming readers."""
 
 from trunklab.datagen.io.card import compute_stats, write_card
 from trunklab.datagen.io.dataset import DatasetInfo, content_sha256, iter_batches, open_dataset, read_table
+from trunklab.datagen.io.ledger import seal_database, verify_database
 from trunklab.datagen.io.schema import SCHEMA_VERSION, TableLayout, decode_metadata, rows_to_table
 
 __all__ = [
@@ -15,5 +17,7 @@ __all__ = [
     "open_dataset",
     "read_table",
     "rows_to_table",
+    "seal_database",
+    "verify_database",
     "write_card",
 ]

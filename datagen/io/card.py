@@ -4,21 +4,24 @@
 ``n_rows``, ``n_ok``, ``n_failed`` (every status other than ``ok``), the count per status,
 and per-column statistics of finite values (count, min, max, mean, std; for list columns
 over all elements). Statistics are accumulated shard by shard, so a card never needs the
-whole database in memory.
+whole database in memory. Where the database has a ledger (``ledger.jsonl``,
+:mod:`trunklab.datagen.io.ledger`), :func:`write_card` rewrites it compacted first and
+``stats.json`` records its ``ledger_sha256``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from trunklab.datagen.io.dataset import open_dataset, table_digest
-from trunklab.datagen.io.shards import write_atomic_bytes
+from trunklab.datagen.io.ledger import LEDGER, ledger_bytes, read_ledger
+from trunklab.datagen.io.shards import read_shard, write_atomic_bytes
 
 
 class _RunningStats:
@@ -57,15 +60,13 @@ def _numeric_values(column: pa.ChunkedArray) -> np.ndarray | None:
 
 
 def compute_stats(path: Path) -> dict:
-    import hashlib
-
     info = open_dataset(path)
     digest = hashlib.sha256()
     per_column: dict[str, _RunningStats] = {}
     status_counts: dict[str, int] = {}
     n_rows = 0
     for file in info.files:
-        table = pq.read_table(file)
+        table = read_shard(file)
         digest.update(table_digest(table))
         n_rows += table.num_rows
         for status in table.column("status").to_pylist():
@@ -101,7 +102,15 @@ def _column_lines(info) -> list[str]:
 def write_card(path: Path, title: str, description: str) -> dict:
     """Compute ``stats.json`` and write it with ``README.md``; returns the stats."""
     path = Path(path)
+    ledger = read_ledger(path)
+    ledger_sha256 = None
+    if ledger is not None:
+        compact = ledger_bytes(ledger)
+        write_atomic_bytes(path / LEDGER, compact)
+        ledger_sha256 = hashlib.sha256(compact).hexdigest()
     stats = compute_stats(path)
+    if ledger_sha256 is not None:
+        stats["ledger_sha256"] = ledger_sha256
     info = open_dataset(path)
     prov = info.metadata.get("provenance", {})
     readme = [

@@ -4,6 +4,8 @@
 Arrow schema, the shard files); ``iter_batches(dir, columns=...)`` streams record batches
 shard by shard, which is how surrogate training reads databases larger than memory.
 ``content_sha256(dir)`` recomputes the data hash that the card's ``stats.json`` records.
+Every read verifies the shards' page checksums; a damaged shard is an :class:`InputError`
+naming it.
 """
 
 from __future__ import annotations
@@ -14,11 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.io.schema import decode_metadata
-from trunklab.datagen.io.shards import DATA_DIR, shard_files
+from trunklab.datagen.io.shards import DATA_DIR, open_shard, read_shard, shard_files
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,7 @@ class DatasetInfo:
 
     @property
     def n_rows(self) -> int:
-        return sum(pq.ParquetFile(f).metadata.num_rows for f in self.files)
+        return sum(open_shard(f).metadata.num_rows for f in self.files)
 
     def series_length(self, column: str) -> int:
         return self.schema.field(column).type.list_size
@@ -41,8 +42,11 @@ def open_dataset(path: str | Path) -> DatasetInfo:
     files = tuple(shard_files(path))
     if not files:
         raise InputError(f"{path}: no database shards under {DATA_DIR}/ (not a trunklab database)")
-    schema = pq.read_schema(files[0])
-    metadata = decode_metadata(schema)
+    schema = open_shard(files[0]).schema_arrow
+    try:
+        metadata = decode_metadata(schema)
+    except (ValueError, UnicodeDecodeError):
+        raise InputError(f"{files[0]}: trunklab.* metadata is not valid JSON") from None
     if "schema_version" not in metadata:
         raise InputError(f"{files[0]}: no trunklab.schema_version metadata")
     return DatasetInfo(path=path, metadata=metadata, schema=schema, files=files)
@@ -58,12 +62,16 @@ def iter_batches(
         if unknown:
             raise InputError(f"{path}: no column(s) {', '.join(unknown)}")
     for file in info.files:
-        yield from pq.ParquetFile(file).iter_batches(batch_size=batch_size, columns=columns)
+        batches = open_shard(file).iter_batches(batch_size=batch_size, columns=columns)
+        try:
+            yield from batches
+        except (OSError, pa.ArrowException) as exc:
+            raise InputError(f"{file}: damaged shard ({str(exc).splitlines()[0][:160]})") from None
 
 
 def read_table(path: str | Path, columns: Sequence[str] | None = None) -> pa.Table:
     info = open_dataset(path)
-    tables = [pq.read_table(f, columns=columns) for f in info.files]
+    tables = [read_shard(f, columns=columns) for f in info.files]
     return pa.concat_tables(tables).replace_schema_metadata(info.schema.metadata)
 
 
@@ -81,5 +89,5 @@ def content_sha256(path: str | Path) -> str:
     the hash says whether two databases hold the same numbers, whoever made them."""
     digest = hashlib.sha256()
     for file in open_dataset(path).files:
-        digest.update(table_digest(pq.read_table(file)))
+        digest.update(table_digest(read_shard(file)))
     return digest.hexdigest()

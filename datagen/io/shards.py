@@ -9,6 +9,11 @@ Layout (docs/data_format.md)::
 A shard is written to a hidden temporary name in the same folder, flushed, and renamed with
 ``os.replace``; the rename is atomic on one filesystem, so a killed sweep leaves whole shards
 or none, never a truncated one. Readers glob ``data/*.parquet`` and never see temporaries.
+
+Every data page carries a CRC-32 (Parquet page checksums, ``write_page_checksum``), and
+:func:`open_shard` / :func:`read_shard` verify them on read: a flipped byte is an
+:class:`InputError` naming the shard, never numbers read back silently wrong. What each shard
+must be is recorded in the ledger (:mod:`trunklab.datagen.io.ledger`).
 """
 
 from __future__ import annotations
@@ -19,6 +24,8 @@ from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from trunklab.datagen.errors import InputError
 
 DATA_DIR = "data"
 MANIFEST = "sweep.json"
@@ -46,11 +53,36 @@ def write_shard(table: pa.Table, path: Path) -> int:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     # One row group per shard: shards are small, and one group keeps the bytes independent
     # of the writer's batching.
-    pq.write_table(table, tmp, compression=COMPRESSION, row_group_size=max(1, table.num_rows))
-    with open(tmp, "rb+") as handle:
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    try:
+        pq.write_table(table, tmp, compression=COMPRESSION, row_group_size=max(1, table.num_rows),
+                       write_page_checksum=True)
+        with open(tmp, "rb+") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a full disk or a kill leaves no half-written temporary
+        raise
     return path.stat().st_size
+
+
+def open_shard(path: Path) -> pq.ParquetFile:
+    """A shard opened for reading with its page checksums verified as pages are decoded."""
+    try:
+        return pq.ParquetFile(path, page_checksum_verification=True)
+    except (OSError, pa.ArrowException) as exc:
+        raise InputError(f"{path}: not a readable Parquet shard ({_reason(exc)})") from None
+
+
+def read_shard(path: Path, columns=None) -> pa.Table:
+    """The whole shard, every page checksum verified."""
+    try:
+        return pq.read_table(path, columns=columns, page_checksum_verification=True)
+    except (OSError, pa.ArrowException) as exc:
+        raise InputError(f"{path}: damaged or not a Parquet shard ({_reason(exc)})") from None
+
+
+def _reason(exc: Exception) -> str:
+    return str(exc).splitlines()[0][:160] if str(exc) else exc.__class__.__name__
 
 
 def shard_files(out_dir: Path) -> list[Path]:
@@ -58,7 +90,10 @@ def shard_files(out_dir: Path) -> list[Path]:
 
 
 def complete_shards(out_dir: Path, expected_rows: dict[int, int]) -> set[int]:
-    """Indices of shards on disk whose footer is readable and whose row count is right."""
+    """Indices of shards on disk whose footer is readable and whose row count is right.
+
+    A quick look, not a verification: ``--resume`` trusts only shards that match the ledger
+    (:func:`trunklab.sweeps.runner.verified_shards`)."""
     done = set()
     for index, n_rows in expected_rows.items():
         path = shard_path(out_dir, index)

@@ -28,6 +28,9 @@ RUNAWAY_M = 1.0  # a T8 displacement of a metre is no longer a small-displacemen
 # "population_basis": the reduced-basis eigen-solve of trunklab.datagen.human.population_basis (exact
 # solve outside its box); "exact": the sparse shift-invert solve of every subject.
 MODAL_SOLVERS = ("population_basis", "exact")
+#: The FE has about 800 degrees of freedom; a few hundred modes is already past any use (the
+#: step response converges by 20), and more would leave every row failed.
+MAX_N_MODES = 200
 
 
 class HumanAdapter(Adapter):
@@ -40,7 +43,7 @@ class HumanAdapter(Adapter):
         subject = table.take_str("subject", default=None, choices=SUBJECT_NAMES)
         base = {"subject": subject, "calibrated": table.take_bool("calibrated", default=True),
                 "sex": table.take_str("sex", default="male", choices=("male", "female")),
-                "n_modes": table.take_int("n_modes", default=20, minimum=1),
+                "n_modes": table.take_int("n_modes", default=20, minimum=1, maximum=MAX_N_MODES),
                 "modal_solver": table.take_str("modal_solver", default="population_basis",
                                                choices=MODAL_SOLVERS)}
         for key in ("age_y", "mass_kg", "height_cm"):

@@ -21,6 +21,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from trunklab.datagen.io import seal_database
+
 N_SEGMENTS = 9
 SEGMENT_LENGTH_M = 0.2
 
@@ -56,6 +58,7 @@ def _write(out: Path, model: str, columns: dict, inputs, outputs, series, n_shar
         pq.write_table(table.slice(a, b - a), out / "data" / f"part-{k:05d}.parquet")
     (out / "stats.json").write_text(json.dumps({"content_sha256": f"{model}-fixture-{n}"}))
     (out / "README.md").write_text(f"tiny {model} fixture\n")
+    seal_database(out)  # train and eval verify every shard against the ledger
     return out
 
 
