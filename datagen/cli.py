@@ -27,6 +27,7 @@ COMMAND_FAMILIES = (
     "surrogate",
     "synth",
     "diagnose",
+    "measurements",
     "bench",
     "view",
 )

@@ -30,13 +30,15 @@ BENCHES = (
     "trunklab.bench.sweeps",
     "trunklab.bench.surrogates",
 )
-RATIO_KEYS = ("modal_vs_full_newmark", "batched_rod_vs_solve_ivp", "dpp_vs_rebuilt_cvxpy", "surrogate_vs_physics")
+RATIO_KEYS = ("modal_vs_full_newmark", "batched_rod_vs_solve_ivp", "dpp_vs_rebuilt_cvxpy", "surrogate_vs_physics",
+              "rod_vs_pyelastica")
 # The bench module that measures each headline ratio.
 RATIO_SOURCES = {
     "modal_vs_full_newmark": "trunklab.bench.human",
     "batched_rod_vs_solve_ivp": "trunklab.bench.elephant",
     "dpp_vs_rebuilt_cvxpy": "trunklab.bench.elephant",
     "surrogate_vs_physics": "trunklab.bench.surrogates",
+    "rod_vs_pyelastica": "trunklab.bench.elephant",  # skipped without the peers extra
 }
 THROUGHPUT_KEYS = ("sweep_throughput", "throughput")
 SPEEDUP_FIELDS = ("speedup", "ratio", "value", "factor")
@@ -109,7 +111,7 @@ def machine_info() -> dict:
         pass
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     versions = {}
-    for package in ("numpy", "scipy", "torch", "cvxpy", "rerun-sdk", "pyarrow", "dask"):
+    for package in ("numpy", "scipy", "torch", "cvxpy", "rerun-sdk", "pyarrow", "dask", "pyelastica"):
         try:
             versions[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
@@ -154,7 +156,9 @@ def run_benches(quick: bool, modules=BENCHES) -> dict:
     # A ratio whose own bench ran must have a figure; one whose bench was not run is not
     # asked for (``--only``). Both stay null in ``ratios``.
     ran = set(modules)
-    unmeasured = [k for k, v in ratios.items() if v.get("speedup") is None and RATIO_SOURCES.get(k) in ran]
+    # A peer that is not installed (status "skipped") is not a missing figure.
+    unmeasured = [k for k, v in ratios.items() if v.get("speedup") is None and RATIO_SOURCES.get(k) in ran
+                  and v.get("status") != "skipped"]
     not_run = [k for k, v in ratios.items() if v.get("speedup") is None and RATIO_SOURCES.get(k) not in ran]
     return {"quick": quick, "machine": machine, "ratios": ratios,
             "sweep_throughput": throughput if throughput is not None else {"status": "missing"},

@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+from trunklab.datagen.atomic_output import check_output_file, write_text_atomic
 from trunklab.datagen.errors import InputError
 
 
@@ -38,15 +39,18 @@ def _reproduce(args) -> int:
         raise InputError(f"--noise-m must be in [0, 0.05] m, got {args.noise_m}")
     from trunklab.datagen.effects.base import parse_effect_spec
 
+    if args.seed < 0:
+        raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
     effect = parse_effect_spec(args.hidden, model="elephant")
     out = Path(args.json)
-    if out.parent and not out.parent.exists():
+    if str(out.parent) and not out.parent.exists():
         raise InputError(f"--json: folder {out.parent} does not exist")
+    check_output_file(out, "--json")
     from trunklab.datagen.elephant.reproduce import reproduce
 
     result = reproduce(args.trials, args.seed, noise_m=args.noise_m,
                        effects=() if effect is None else (effect,), progress=not args.quiet)
-    out.write_text(json.dumps(result, indent=2))
+    write_text_atomic(out, json.dumps(result, indent=2))
     err = result["errors"]
     print(f"force_rel_error {result['force_estimation']['force_rel_error']:.4f}  "
           f"tip_rmae_B {err['tip_rmae_B']}  tip_rmae_BE {err['tip_rmae_BE']}  -> {out}")
@@ -56,6 +60,7 @@ def _reproduce(args) -> int:
 def _figure(args) -> int:
     from trunklab.datagen.elephant.figure import draw_topology
 
+    check_output_file(args.out, "OUT")
     draw_topology(args.out)
     print(args.out)
     return 0

@@ -1,9 +1,11 @@
-"""``trunklab view FILE.rrd|DIR [--summary] [--connect ADDR]``: open recordings in Rerun.
+"""``trunklab view FILE.rrd|DIR [--summary] [--connect ADDR] [--web]``: open recordings in Rerun.
 
 With no option it starts the native viewer on the file (or every ``.rrd`` under DIR). Where
 no viewer can start (no display, no ``rerun`` executable) it says why in one line and exits
 2. ``--connect ADDR`` streams the recordings to a viewer that is already running;
-``--summary`` prints each recording's entities and needs no viewer at all.
+``--summary`` prints each recording's entities and needs no viewer at all. ``--web`` serves
+Rerun's web viewer with the recordings (``viz.web.WebViewer``), prints the URL to open in a
+browser, and returns 0 when interrupted (Ctrl-C); it needs no display or GPU on this machine.
 """
 
 from __future__ import annotations
@@ -18,6 +20,12 @@ def register(subparsers) -> None:
     view.add_argument("path", type=Path, help="an .rrd file, or a folder holding .rrd files")
     view.add_argument("--summary", action="store_true", help="print the entities instead of opening a viewer")
     view.add_argument("--connect", metavar="ADDR", help="send to a running viewer (HOST:PORT or rerun+http:// URL)")
+    view.add_argument("--web", action="store_true",
+                      help="serve the web viewer with the recordings and print its URL (until Ctrl-C)")
+    view.add_argument("--web-port", type=int, default=9090, help="HTTP port of the web viewer (default 9090)")
+    view.add_argument("--grpc-port", type=int, default=9876, help="port of the recordings' gRPC proxy (default 9876)")
+    view.add_argument("--bind", default="127.0.0.1",
+                      help="address to listen on (default 127.0.0.1; 0.0.0.0 for other machines)")
     view.set_defaults(func=_view)
 
 
@@ -50,6 +58,8 @@ def _view(args) -> int:
         return 0
     if args.connect:
         return _send_to_viewer(files, args.connect)
+    if args.web:
+        return _serve_web(files, args)
     from trunklab.datagen.viz.recording import viewer_unavailable_reason
 
     reason = viewer_unavailable_reason()
@@ -60,6 +70,27 @@ def _view(args) -> int:
     # The viewer is a long-lived desktop process: detach it, and let it report its own errors.
     subprocess.Popen(["rerun", *map(str, files)], start_new_session=True)
     print(f"opened {len(files)} recording(s) in the Rerun viewer")
+    return 0
+
+
+def _serve_web(files: list[Path], args) -> int:
+    from trunklab.datagen.viz.web import WebViewer
+
+    for option in ("web_port", "grpc_port"):
+        if not 1 <= getattr(args, option) <= 65535:
+            raise InputError(f"--{option.replace('_', '-')} {getattr(args, option)}: expected a port in 1-65535")
+    viewer = WebViewer(files, web_port=args.web_port, grpc_port=args.grpc_port, bind=args.bind)
+    viewer.start()
+    print(f"serving {len(files)} recording(s); open in a browser:\n  {viewer.url}\n"
+          f"(the browser also reaches port {args.grpc_port}; Ctrl-C stops the server)", flush=True)
+    try:
+        code = viewer.wait()
+    except KeyboardInterrupt:
+        code = 0
+    finally:
+        viewer.close()
+    if code:
+        raise InputError(f"the web viewer server stopped with exit code {code}")
     return 0
 
 

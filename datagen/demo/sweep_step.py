@@ -110,7 +110,8 @@ def sweep_step(model: str):
         if len(ids) == 0:
             raise RuntimeError(f"the {model} sweep produced no successful sample")
         if outputs:
-            log_sample_properties(ctx.stream, model, ids, {**inputs, **outputs})
+            log_sample_properties(ctx.stream, model, ids, {**inputs, **outputs},
+                                  swept=[name for name in swept if name in inputs])
         summary = {"database": str(db), "definition": str(definition), "n_samples_ok": int(len(ids)),
                    "swept": swept, "outputs": list(outputs)}
         if len(swept) >= 2 and outputs:

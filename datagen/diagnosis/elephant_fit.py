@@ -7,8 +7,9 @@ Contract:
   :class:`ProgrammeFit` with residuals and Jacobians *at the returned numbers*.
 * :func:`fit_strengths` fits, for each candidate effect, one strength shared by all trials
   jointly with every trial's numbers, candidates side by side, and returns a
-  :class:`StrengthFit` per candidate with the Gauss-Newton standard deviation of the
-  strength, the trials' numbers profiled out.
+  :class:`StrengthFit` per candidate with the standard deviation of the strength, the
+  trials' numbers profiled out, widened where the model leaves a misfit beyond the noise
+  (:func:`misfit_robust_sd`).
 
 Every iteration is one batch of rod-model runs: each trial's current point, one
 finite-difference run per number and (for the joint fit) one with the strength moved; both
@@ -58,9 +59,10 @@ class ProgrammeFit:
 @dataclass
 class StrengthFit:
     strength: float
-    strength_sd: float  # Gauss-Newton, numbers profiled out; inf when not identifiable
+    strength_sd: float  # misfit-robust (misfit_robust_sd), numbers profiled out; inf when not identifiable
     programmes: ProgrammeFit
     stopped_behind: bool = False  # the race ended its iterations (see fit_strengths)
+    sd_parts: dict | None = None  # misfit_robust_sd's parts: model-based, inflated, per-reach sandwich
 
     @property
     def ci95(self) -> tuple[float, float]:
@@ -281,6 +283,47 @@ def strength_information(jac, theta_col) -> tuple[list, float]:
     return perps, float(sum(p @ p for p in perps))
 
 
+# Fewer reaches give the per-reach sandwich too few degrees of freedom to be trusted.
+MIN_REACHES_FOR_SANDWICH = 6
+
+
+def misfit_robust_sd(perps: list, residuals: list, sigma: float, n_numbers: int) -> tuple[float, dict]:
+    """The strength's standard deviation where the model may be wrong, and its parts.
+
+    * ``model``: Gauss-Newton, sigma / sqrt(S) (S from :func:`strength_information`): right
+      only if the model is right and the residuals are the markers' white noise;
+    * ``inflated``: times sqrt(chi^2/dof) where the fit leaves chi^2/dof above 1 (the
+      quasi-likelihood scale: the misfit counted as noise);
+    * ``sandwich``: the per-reach (cluster) sandwich, sqrt(n/(n-1) sum_k g_k^2) / S with g_k
+      the profiled score of reach k, perp_k . r_k: a misfit correlated in time within a
+      reach, the kind a model that is not the trunk leaves, counts once per reach and not
+      once per sample.
+
+    The reported sd is the largest of the three, the sandwich counted only with at least
+    ``MIN_REACHES_FOR_SANDWICH`` reaches. Why: on data our rod model did not make (a Cosserat
+    rod) the baseline left chi^2/dof 113, and the model-based interval of a stiffness
+    gradient was 0.1 % wide. Why the minimum: with the model right the three agree only to
+    the sandwich's sampling error, and with n reaches it has about n - 1 degrees of freedom
+    (3 fitting reaches: a factor of 2 either way by chance), which widened the interval of a
+    planted anisotropy on our own data until it took in 0 and lost its cross-validation."""
+    info = float(sum(p @ p for p in perps))
+    if not (info > 0 and np.isfinite(info)):
+        return np.inf, {"model": np.inf, "inflated": np.inf, "sandwich": np.inf, "chi2_per_dof": np.nan}
+    rss = float(sum(r @ r for r in residuals))
+    dof = max(sum(r.size for r in residuals) - n_numbers - 1, 1)
+    chi2 = rss / (sigma**2 * dof)
+    model = sigma / np.sqrt(info)
+    inflated = model * np.sqrt(max(chi2, 1.0))
+    scores = np.array([p @ r for p, r in zip(perps, residuals)])
+    n = scores.size
+    sandwich = float(np.sqrt(n / (n - 1) * np.sum(scores**2)) / info) if n > 1 else 0.0
+    parts = {"model": float(model), "inflated": float(inflated), "sandwich": sandwich,
+             "chi2_per_dof": float(chi2)}
+    if n < MIN_REACHES_FOR_SANDWICH:
+        return float(max(model, inflated)), parts
+    return float(max(model, inflated, sandwich)), parts
+
+
 def _joint_proposal(lin, theta: float, numbers: np.ndarray, lam: float, allowed) -> tuple:
     """The damped Gauss-Newton step of (strength, every trial's numbers) from ``lin`` =
     (centres, residuals, Jacobians, strength columns): the strength's step from the Schur
@@ -452,8 +495,8 @@ class _StrengthRace:
         out = []
         for q in range(self.m):
             centres, res, jac, jt = self.lin[q]
-            _, info = strength_information(jac, jt)
-            sd = self.sigma_m / np.sqrt(info) if info > 0 else np.inf
+            perps, _ = strength_information(jac, jt)
+            sd, parts = misfit_robust_sd(perps, res, self.sigma_m, self.xs[q].size)
             fit = ProgrammeFit(self.xs[q], np.array([_sq(r) for r in res]), res, jac, centres)
-            out.append(StrengthFit(self.thetas[q], float(sd), fit, stopped_behind=q in self.behind))
+            out.append(StrengthFit(self.thetas[q], sd, fit, stopped_behind=q in self.behind, sd_parts=parts))
         return out

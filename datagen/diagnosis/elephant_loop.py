@@ -10,7 +10,9 @@ assembles. The candidates are every registered elephant effect that does not opt
 (:func:`trunklab.datagen.effects.base.diagnosis_candidates`), a user's plug-in included.
 
 The model under test is the paper's rod trunk (seed 001) with its calibrated uniform
-apparent modulus. Forces are never measured, so each trial's force programme is a nuisance
+apparent modulus, or the baseline a ``trunklab calibrate elephant`` file gives
+(``baseline``: :class:`~trunklab.datagen.diagnosis.elephant_baseline.ElephantBaseline`);
+``baseline_reference`` in the report says which, and how far it is from these data. Forces are never measured, so each trial's force programme is a nuisance
 fitted to that trial: the nine numbers of the reaching synergy
 (:mod:`trunklab.datagen.elephant.synergy`), by forward simulation against the measured centres
 (:mod:`trunklab.datagen.diagnosis.elephant_fit`). Steps:
@@ -21,7 +23,9 @@ fitted to that trial: the nine numbers of the reaching synergy
 2. **Screen.** The LM score test of each candidate's strength with the programmes profiled
    out: the strength's sensitivity column, made orthogonal to the programmes' columns.
 3. **Refit** each candidate: one strength shared by the fitting trials, jointly with their
-   programmes (Gauss-Newton standard deviation for the 95 % interval); a candidate that
+   programmes (for the 95 % interval the largest of the Gauss-Newton standard deviation,
+   it scaled by the fit's chi^2/dof, and the per-reach sandwich:
+   :func:`trunklab.datagen.diagnosis.elephant_fit.misfit_robust_sd`); a candidate that
    cannot catch up with the leader stops early and is flagged ``refit_stopped_behind``.
 4. **Decide on held-out trials**: their programmes are refitted with the strength fixed at
    the value the fitting trials gave (started from the best of the baseline's numbers,
@@ -50,6 +54,7 @@ import numpy as np
 
 from trunklab.datagen.diagnosis.core import CandidateFit, Screen, run_diagnosis
 from trunklab.datagen.diagnosis.decide import estimate_reasons, heldout_information
+from trunklab.datagen.diagnosis.elephant_baseline import ElephantBaseline
 from trunklab.datagen.diagnosis.elephant_fit import (EffectProblem, ProgrammeFit, StrengthFit, best_start,
                                                      fit_programmes, fit_strengths, linearise,
                                                      profiled_numbers, strength_information)
@@ -68,13 +73,15 @@ from trunklab.datagen.elephant.trunk import ElephantTrunk
 from trunklab.datagen.errors import InputError
 
 NOISE_FLOOR_M = 1e-4  # below this the file's own resolution, not markers, limits the fit
+PAPER = ElephantBaseline()
 
 
 @lru_cache(maxsize=64)
-def trunk_with(effect: str | None, strength: float) -> ElephantTrunk:
+def trunk_with(effect: str | None, strength: float, baseline: ElephantBaseline = PAPER) -> ElephantTrunk:
+    """The baseline trunk (the paper's, or a calibrated one) with one effect at ``strength``."""
     if effect is None or strength == 0.0:
-        return ElephantTrunk()
-    return ElephantTrunk(effects=(make_effect(effect, strength, model="elephant"),))
+        return baseline.trunk()
+    return baseline.trunk(effects=(make_effect(effect, strength, model="elephant"),))
 
 
 def measured_trials(backbone) -> list[MeasuredTrial]:
@@ -172,11 +179,38 @@ class ElephantRefit:
     heldout_figures: dict  # fit_figures of the held-out trials
 
 
+class UnreachableStart(Exception):
+    """Trials that no force programme could start: every run from their start posture
+    failed (our static solver found no equilibrium), so they have no fit at all."""
+
+    def __init__(self, names: list[str]):
+        super().__init__(", ".join(names))
+        self.names = names
+
+
+UNREACHABLE_REASON = ("no force programme of the synergy gives a start posture that the rod model's "
+                      "static solver can reach (static equilibrium did not converge)")
+
+
 def run_elephant_loop(backbone, add: str | None = None, progress: bool = True,
-                      workers: int | None = None) -> dict:
-    trials = measured_trials(backbone)
+                      workers: int | None = None, baseline: ElephantBaseline | None = None) -> dict:
+    """The report dict (module docstring). Trials whose every run fails at the start posture
+    are left out, and named in ``unreachable_trials`` and the warnings; with fewer than 3
+    left, an :class:`InputError` names them."""
+    trials, dropped = measured_trials(backbone), []
     with single_thread_blas(), parallel_reaches(workers if workers else min(2, os.cpu_count() or 1)):
-        report = run_diagnosis(ElephantDiagnosis(trials), add, progress)
+        while True:
+            try:
+                report = run_diagnosis(ElephantDiagnosis(trials, baseline or PAPER), add, progress)
+                break
+            except UnreachableStart as exc:
+                dropped += exc.names
+                trials = [t for t in trials if t.name not in exc.names]
+                if len(trials) < 3:
+                    raise InputError(f"trial(s) {', '.join(dropped)}: {UNREACHABLE_REASON}; "
+                                     f"{len(trials)} trial(s) left, the diagnosis needs 3") from None
+    report["unreachable_trials"] = [{"trial": name, "reason": UNREACHABLE_REASON} for name in dropped]
+    report["warnings"] = [f"trial {name} left out: {UNREACHABLE_REASON}" for name in dropped]
     # One effect at most: the elephant diagnosis is not run step by step (each step would be
     # a whole refit of every reach's programme); the list has the human report's shape.
     missing = report["missing_effect"]
@@ -190,23 +224,28 @@ class ElephantDiagnosis:
 
     model = "elephant"
 
-    def __init__(self, trials: list[MeasuredTrial]):
+    def __init__(self, trials: list[MeasuredTrial], baseline: ElephantBaseline = PAPER):
         self.trials = trials
+        self.reference = baseline
         self.fit_k, self.held_k = split(trials)
         self.candidates = diagnosis_candidates("elephant")
         self.sigma = noise_sd(trials)
-        self.base_trunk = trunk_with(None, 0.0)
+        self.base_trunk = trunk_with(None, 0.0, baseline)
         self.crossvalidation: dict | None = None
 
     def fit_baseline(self) -> None:
         trials, fit_k, held_k, sigma = self.trials, self.fit_k, self.held_k, self.sigma
         self.runs_before = RUNS["reaches"]
         self.base = fit_programmes(trials, [self.base_trunk] * len(trials), grid_start(trials, self.base_trunk))
+        unreachable = [trials[k].name for k in range(len(trials)) if not np.isfinite(self.base.rss[k])]
+        if unreachable:
+            raise UnreachableStart(unreachable)
         self.base_fit, self.base_held = self.base.subset(fit_k), self.base.subset(held_k)
         self.n_free = self.base.numbers.shape[1]
         self.baseline = {
             **fit_figures(trials, fit_k, self.base_fit, sigma, self.n_free * len(fit_k)),
-            "parameters": {"youngs_modulus_Pa": float(np.mean(self.base_trunk.rod_youngs_modulus_Pa))},
+            "parameters": {"youngs_modulus_Pa": float(np.mean(self.base_trunk.rod_youngs_modulus_Pa)),
+                           **({} if self.reference.is_paper else self.reference.describe_numbers())},
             "force_programmes": {trials[k].name: dict(zip(SYNERGY_NAMES, map(float, self.base.numbers[k])))
                                  for k in range(len(trials))},
             "noise_sd": sigma,
@@ -220,7 +259,7 @@ class ElephantDiagnosis:
         fit_trials, nf = [self.trials[k] for k in self.fit_k], len(self.fit_k)
         self.classes = {n: type(make_effect(n, 0.0, model="elephant")) for n in names}
         hs = {name: 0.05 * self.classes[name].typical for name in names}
-        self.problems = {name: EffectProblem(lambda th, n=name: trunk_with(n, th), hs[name],
+        self.problems = {name: EffectProblem(lambda th, n=name: trunk_with(n, th, self.reference), hs[name],
                                              self.classes[name].allowed) for name in names}
         shifted = [(self.problems[n].trunk_at(hs[n]), hs[n]) for n in names for _ in self.fit_k]
         _, _, _, columns = linearise(fit_trials * len(names), [self.base_trunk] * (len(names) * nf),
@@ -275,7 +314,7 @@ class ElephantDiagnosis:
         right effect was rejected."""
         trials, fit_k, held_k, nh = self.trials, self.fit_k, self.held_k, len(self.held_k)
         held_trials = [trials[k] for k in held_k]
-        trunks = [trunk_with(n, r.strength) for n, r in zip(names, strength_fits) for _ in held_k]
+        trunks = [trunk_with(n, r.strength, self.reference) for n, r in zip(names, strength_fits) for _ in held_k]
         moved = np.concatenate([transferred_start(trials, fit_k, held_k, self.base.numbers, r.programmes.numbers)
                                 for r in strength_fits])
         start = best_start(held_trials * len(names), trunks,
@@ -418,7 +457,8 @@ class ElephantDiagnosis:
                 "heldout_chi2_per_dof": own.heldout_figures["chi2_per_dof"],
                 # the decision fields pool every fold for the cross-validated leader
                 "crossvalidated": self._crossvalidated(fit.effect),
-                "refit_stopped_behind": own.fit.stopped_behind}
+                "refit_stopped_behind": own.fit.stopped_behind,
+                "strength_sd_parts": own.fit.sd_parts}
 
     def baseline_summary(self):
         return self.baseline
@@ -444,8 +484,29 @@ class ElephantDiagnosis:
             out["with_effect"] = both(fit.own.fit.programmes, fit.own.held)
         return out
 
+    def reference_note(self) -> dict:
+        """What the findings are relative to, and how far that model is from these data."""
+        b = self.baseline
+        far = (f"it leaves chi^2/dof {b['chi2_per_dof']:.3g} on the fitting reaches and "
+               f"{b.get('heldout_chi2_per_dof', float('nan')):.3g} on the held-out ones "
+               f"({b['excess_rms_mm']:.3g} mm RMS beyond the marker noise)")
+        if self.reference.is_paper:
+            note = ("Findings are relative to the paper's uniform model (E = 1e6 Pa along the whole "
+                    f"trunk, drag 2 /s), as measured against these data: {far}. A stiffness profile "
+                    "of the animal, or of a trunk that is not our truss, shows as a missing gradient; "
+                    "for findings relative to reference backbones, calibrate on them "
+                    "(trunklab calibrate elephant) and diagnose with --baseline.")
+        else:
+            note = (f"Findings are relative to the baseline calibrated on {self.reference.source} "
+                    f"(--baseline): {far}.")
+        return {"kind": "paper_uniform" if self.reference.is_paper else "calibrated",
+                "source": self.reference.source, "parameters": self.reference.describe(),
+                "chi2_per_dof": b["chi2_per_dof"], "heldout_chi2_per_dof": b.get("heldout_chi2_per_dof"),
+                "note": note}
+
     def report_keys(self):
-        return {"force_model": "reaching synergy: nine numbers per trial, fitted by forward simulation "
+        return {"baseline_reference": self.reference_note(),
+                "force_model": "reaching synergy: nine numbers per trial, fitted by forward simulation "
                                "(trunklab.datagen.elephant.synergy)",
                 "n_simulations": int(RUNS["reaches"] - self.runs_before),
                 "crossvalidation": self.crossvalidation}

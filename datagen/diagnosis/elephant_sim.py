@@ -80,7 +80,7 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
     """Centres (B, n_t_max, 10, 3) of B reaches, each row its own trunk, numbers and
     duration (shorter reaches hold their target to the longest duration).
 
-    Rows are grouped by their trunk's stable time step (and bulk modulus), so a strongly damped candidate
+    Rows are grouped by their trunk's stable time step (and bulk modulus and drag), so a strongly damped candidate
     does not force its small step on the rest of the batch, and every run of one trunk
     uses the same step whatever else is in the batch (finite differences between runs
     then see the physics, not a change of step). ``time_steps_s`` overrides the steps.
@@ -93,12 +93,14 @@ def simulate_centres(trunks: list, synergies: np.ndarray, durations_s: np.ndarra
              else np.asarray(time_steps_s, dtype=float))
     out = np.empty((len(trunks), n_ctrl + 1, 10, 3))
     # One batch shares one rod system's enclosed volumes, so a hydrostatic trunk never
-    # shares a batch with a trunk of another bulk modulus.
+    # shares a batch with a trunk of another bulk modulus; it shares one drag too (a
+    # calibrated baseline's drag moves in its calibration's finite differences).
     bulk = np.array([t.bulk_modulus_Pa for t in trunks])
+    drag = np.array([t.baseline_drag_per_s for t in trunks])
     jobs = []
     workers = _POOL["workers"]
-    for dt, kappa in sorted(set(zip(steps.tolist(), bulk.tolist()))):
-        rows = np.flatnonzero((steps == dt) & (bulk == kappa))
+    for dt, kappa, c in sorted(set(zip(steps.tolist(), bulk.tolist(), drag.tolist()))):
+        rows = np.flatnonzero((steps == dt) & (bulk == kappa) & (drag == c))
         parts = np.array_split(rows, workers) if rows.size >= MIN_ROWS_PER_PART * workers else [rows]
         for part in parts:
             jobs.append((part, ([trunks[i] for i in part], programmes[part], n_ctrl / CONTROL_HZ, dt)))

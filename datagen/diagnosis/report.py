@@ -20,14 +20,15 @@ from trunklab.datagen.diagnosis.metrics import linear_trend
 from trunklab.datagen.diagnosis.plots import plot_residual_map, plot_signals
 
 
-def clean_for_json(value):
-    """JSON-safe: numpy scalars to floats, non-finite floats to null."""
+def clean_for_json(value, keep_nonfinite: bool = False):
+    """JSON-safe: numpy scalars to floats, non-finite floats to null (or kept, for text that
+    formats them as "nan" and "inf" instead of failing on a null)."""
     if isinstance(value, dict):
-        return {k: clean_for_json(v) for k, v in value.items() if not k.startswith("_")}
+        return {k: clean_for_json(v, keep_nonfinite) for k, v in value.items() if not k.startswith("_")}
     if isinstance(value, (list, tuple)):
-        return [clean_for_json(v) for v in value]
+        return [clean_for_json(v, keep_nonfinite) for v in value]
     if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
+        return float(value) if keep_nonfinite or math.isfinite(value) else None
     if isinstance(value, np.integer):
         return int(value)
     if isinstance(value, np.bool_):
@@ -58,13 +59,24 @@ def write_report(result: dict, out_dir: str | Path, recording: bool = True) -> d
     plot_residual_map(curves, out / "residual_map.png", f"{model}: where the baseline misses")
     if recording:
         _write_recording(result, out / "diagnosis.rrd")
-    markdown = render_markdown(report)
+    shown = clean_for_json(result, keep_nonfinite=True)  # a non-finite figure reads "nan", not a crash
+    markdown = render_markdown(shown)
     if report.get("missing_effects"):
         plot_error_steps(report, out / "error_steps.png")
-        markdown += steps_markdown(report)
-    markdown += discovered_markdown(report)
+        markdown += steps_markdown(shown)
+    markdown += discovered_markdown(shown)
+    markdown += warnings_markdown(report)
     (out / "report.md").write_text(markdown)
     return report
+
+
+def warnings_markdown(report: dict) -> str:
+    """The loader's and the fit's warnings (implausible data, parameters at a bound), so that
+    the report a reader opens says what the command line said."""
+    warnings = report.get("warnings") or []
+    if not warnings:
+        return ""
+    return "\n## Warnings\n\n" + "".join(f"- {w}\n" for w in warnings)
 
 
 def _error_steps(report: dict) -> list[tuple[str, float]]:
@@ -224,6 +236,7 @@ def render_markdown(report: dict) -> str:
         f"Fitting units: {', '.join(b['fit_units'])}; held out: {', '.join(b['heldout_units'])}.",
         f"Noise estimated from the data: {_fmt(b['noise_sd'], '.3g')} (SI).", "",
         *([f"Force model: {report['force_model']}.", ""] if report.get("force_model") else []),
+        *([report["baseline_reference"]["note"], ""] if report.get("baseline_reference") else []),
         *linear_stage_markdown(report),
         "## Baseline", "",
         f"- error (relative RMS, fitting units): {_fmt(b['error'])}",

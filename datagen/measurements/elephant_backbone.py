@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.plausibility import check_backbone_geometry, check_time_units
 from trunklab.datagen.measurements.schemas import ELEPHANT_BACKBONE, N_BACKBONE_SECTIONS
 from trunklab.datagen.measurements.tables import (
     check_table,
@@ -77,12 +78,15 @@ def elephant_backbone_from_frame(frame: pd.DataFrame) -> ElephantBackbone:
             [wide[axis].to_numpy(float) for axis in ("x_m", "y_m", "z_m")], axis=-1
         )  # (n_t, sections, 3)
         _check_units(pos, str(trial))
+        check_time_units(t, KIND, str(trial))
+        check_backbone_geometry(t, pos, KIND, str(trial))
         trials.append(ElephantTrial(str(trial), str(classes[0]), t - t[0], pos))
     return ElephantBackbone(trials=tuple(trials))
 
 
 def _check_units(positions_m: np.ndarray, trial: str) -> None:
-    spacing = np.linalg.norm(np.diff(positions_m, axis=1), axis=-1)
+    with np.errstate(over="ignore", invalid="ignore"):  # a coordinate of 1e300 is for the geometry check
+        spacing = np.linalg.norm(np.diff(positions_m, axis=1), axis=-1)
     median = float(np.median(spacing))
     if median > 20.0:
         raise InputError(

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.errors import InputError
+from trunklab.datagen.measurements.plausibility import check_push_sign, check_time_units
 from trunklab.datagen.measurements.schemas import HUMAN_SERIES
 from trunklab.datagen.measurements.tables import (
     check_table,
@@ -83,6 +84,7 @@ def human_series_from_frame(frame: pd.DataFrame) -> HumanSeries:
         t = rows["t_s"].to_numpy(float)
         check_time_increasing(t, KIND, label)
         check_uniform_sampling(t, KIND, label)
+        check_time_units(t, KIND, label)
         constants = {}
         for column in ("age_y", "mass_kg", "height_cm", "force_max_N"):
             values = rows[column].to_numpy(float)
@@ -92,6 +94,7 @@ def human_series_from_frame(frame: pd.DataFrame) -> HumanSeries:
         _check_subject_units(constants, label)
         force = rows["force_N"].to_numpy(float)
         disp_mm = rows["displacement_mm"].to_numpy(float)
+        check_push_sign(force, KIND, label)
         _check_response_units(force, disp_mm, constants["force_max_N"], label, warnings)
         trials.append(
             HumanTrial(

@@ -27,6 +27,9 @@ from trunklab.datagen.measurements.schemas import HUMAN_TABLE
 from trunklab.datagen.measurements.tables import check_table, read_table
 
 KIND = HUMAN_TABLE.kind
+# Beyond these a column is in other units (see _check_units).
+MAX_TRUNK_FREQUENCY_HZ = 10.0
+MAX_EFFECTIVE_MASS_KG = 200.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,7 @@ def load_human_table(path: str | Path, tolerance: float = 0.03) -> tuple[pd.Data
 def human_table_from_frame(frame: pd.DataFrame, tolerance: float = 0.03):
     frame = check_table(frame, HUMAN_TABLE)
     _check_units(frame)
+    _check_unique_rows(frame)
     checks = [check_row(row, tolerance) for _, row in frame.iterrows()]
     return frame.reset_index(drop=True), checks
 
@@ -110,3 +114,34 @@ def _check_units(frame: pd.DataFrame) -> None:
     k = frame["K_N_per_m"].to_numpy(float)
     if np.all(k < 100):
         raise InputError(f"{KIND}: K_N_per_m looks like N/mm (max {k.max():g}); multiply by 1000")
+    # Trunks ring at 2-4 Hz and weigh tens of kg: a frequency 2 pi too high is rad/s, a mass
+    # 1000 times too high is grams (seed 000 Table 2: 2.0-3.8 Hz, 8.6-15.5 kg).
+    for column in ("wn_Hz", "wd_Hz"):
+        f = frame[column].to_numpy(float)
+        if np.median(f) > MAX_TRUNK_FREQUENCY_HZ:
+            raise InputError(f"{KIND}: {column} looks like rad/s (median {np.median(f):g}); "
+                             f"a trunk rings at 2-4 Hz: divide by 2 pi")
+    m = frame["M_kg"].to_numpy(float)
+    if np.median(m) > MAX_EFFECTIVE_MASS_KG:
+        raise InputError(f"{KIND}: M_kg looks like grams (median {np.median(m):g}); divide by 1000")
+    f_max = frame["force_max_N"].to_numpy(float)
+    if np.all(f_max < 1.0):
+        raise InputError(f"{KIND}: force_max_N looks like kilonewtons (max {f_max.max():g}); multiply by 1000")
+    # K = F_max / d0 defines K (module docstring): rounding moves it by percent, a factor of
+    # 3 or more in every row is d0, K or F in other units (d0 in cm gives 10).
+    ratio = k * frame["overshoot_d0_mm"].to_numpy(float) * 1e-3 / f_max
+    if np.all((ratio < 1 / 3) | (ratio > 3)):
+        raise InputError(f"{KIND}: K_N_per_m * overshoot_d0_mm / force_max_N is {np.median(ratio):.3g} "
+                         "(median) where it should be 1; is d0, K or the force in other units?")
+
+
+def _check_unique_rows(frame: pd.DataFrame) -> None:
+    # A row given twice would be scored twice: one subject and force level, one row.
+    repeated = frame.duplicated(subset=["subject", "force_max_N"], keep="first")
+    if repeated.any():
+        i = int(np.flatnonzero(repeated.to_numpy())[0])
+        first = int(np.flatnonzero(((frame["subject"] == frame.loc[i, "subject"])
+                                    & (frame["force_max_N"] == frame.loc[i, "force_max_N"])).to_numpy())[0])
+        same = "repeats" if frame.iloc[i].equals(frame.iloc[first]) else "gives a second set of values for"
+        raise InputError(f"{KIND}: row {i + 2} {same} {frame.loc[i, 'subject']} at "
+                         f"{frame.loc[i, 'force_max_N']:g} N (row {first + 2}); one row per subject and force level")

@@ -9,7 +9,9 @@
   millimetres (marker wobble dominates the camera error); we take 3 mm per coordinate.
 
 ``NoiseModel.scaled(k)`` multiplies all of them, which is how ``--noise 2`` is read;
-``parse_noise("laser_mm=0.1,load_cell_N=1")`` sets them one by one.
+``parse_noise("laser_mm=0.1,load_cell_N=1")`` sets them one by one. Either way each level
+lies between 0 and ``MAX_NOISE_FACTOR`` times the realistic one (NaN, inf and 1e308 are
+refused).
 """
 
 from __future__ import annotations
@@ -35,6 +37,10 @@ class NoiseModel:
 
 
 REALISTIC = NoiseModel()
+# Ten times the realistic levels: 0.5 mm of laser noise, 5 N of load cell, 30 mm of marker
+# wobble. More buries a trunk's response (a few mm at T8; 0.2 m between backbone sections)
+# and is a typo, not an experiment; inf or NaN would write a file of inf.
+MAX_NOISE_FACTOR = 10.0
 
 # Command-line keys (in the units users read off a data sheet) and the field they set.
 _KEYS = {"laser_mm": ("laser_sd_m", 1e-3), "load_cell_N": ("load_cell_sd_N", 1.0),
@@ -53,8 +59,9 @@ def parse_noise(spec: str | None) -> NoiseModel:
             factor = float(text)
         except ValueError:
             raise InputError(f"--noise {spec!r}: expected a scale factor or key=value pairs") from None
-        if not factor >= 0:
-            raise InputError(f"--noise {spec!r}: the scale factor must be >= 0")
+        if not 0 <= factor <= MAX_NOISE_FACTOR:
+            raise InputError(f"--noise {spec!r}: the scale factor must lie in [0, {MAX_NOISE_FACTOR:g}] "
+                             "(times the realistic noise)")
         return REALISTIC.scaled(factor)
     noise = REALISTIC
     for item in text.split(","):
@@ -66,8 +73,10 @@ def parse_noise(spec: str | None) -> NoiseModel:
             number = float(value)
         except ValueError:
             raise InputError(f"--noise: {key} = {value!r} is not a number") from None
-        if not number >= 0:
-            raise InputError(f"--noise: {key} must be >= 0")
         field, to_si = _KEYS[key]
+        most = MAX_NOISE_FACTOR * getattr(REALISTIC, field) / to_si
+        if not 0 <= number <= most * (1 + 1e-12):  # the bound itself, despite rounding
+            raise InputError(f"--noise: {key} = {value.strip()} must lie in [0, {most:g}] "
+                             f"({MAX_NOISE_FACTOR:g} times the realistic level)")
         noise = replace(noise, **{field: number * to_si})
     return noise

@@ -2,16 +2,20 @@
 
 The measurement file (CSV or Parquet by its extension) holds only what an instrument would
 give; the truth goes beside it as ``<stem>.truth.json`` (``m.csv`` -> ``m.truth.json``),
-never into the measurement file, so a diagnosis can be checked against it blind.
+never into the measurement file, so a diagnosis can be checked against it blind. The two
+files are renamed into place together only when both are written: a failed run leaves the
+previous pair as it was.
 """
 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+
+from trunklab.datagen.atomic_output import atomic_file
 
 from trunklab.datagen.effects import parse_effect_spec
 from trunklab.datagen.errors import InputError
@@ -38,18 +42,23 @@ def synthesize(model: str, hidden, noise: str | NoiseModel | None,
         raise InputError("--hidden: each effect once")
     effect = effects[0] if len(effects) == 1 else (effects or None)
     noise_model = noise if isinstance(noise, NoiseModel) else parse_noise(noise)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
+        raise InputError(f"--seed: expected an integer in [0, 2^63), got {seed!r}")
     frame, truth = model_family.resolve("synthesise")(effect, noise_model, seed, **options)
-    _write_frame(frame, out)
-    truth_file = truth_path(out)
-    truth_file.write_text(json.dumps(truth, indent=2))
+    numbers = frame.select_dtypes("number").to_numpy(float)
+    if not np.isfinite(numbers).all():
+        raise InputError("synth: the simulated measurements are not finite (an effect too strong "
+                         "for the trunk?); nothing was written")
+    # Both files or neither: each is written beside its target and renamed into place only
+    # once both are whole (datagen/atomic_output.py).
+    with atomic_file(out) as tmp_frame, atomic_file(truth_path(out)) as tmp_truth:
+        _write_frame(frame, tmp_frame, out.suffix.lower())
+        tmp_truth.write_text(json.dumps(truth, indent=2))
     return out
 
 
-def _write_frame(frame: pd.DataFrame, out: Path) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    if out.suffix.lower() == ".csv":
+def _write_frame(frame: pd.DataFrame, tmp: Path, suffix: str) -> None:
+    if suffix == ".csv":
         frame.to_csv(tmp, index=False)
     else:
         frame.to_parquet(tmp, index=False)
-    os.replace(tmp, out)

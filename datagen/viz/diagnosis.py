@@ -21,10 +21,15 @@ Contract::
 
 Entities: ``diagnosis/<model>/signals/<channel>/{measured,before,after}`` (scalars on ``t``),
 ``diagnosis/<model>/residual_by_segment/{before,after}`` (bar charts, labels in a static
-``AnyValues``), ``diagnosis/<model>/summary`` (a markdown text document) and
+``AnyValues``; drawn for the viewer as the plot ``diagnosis/<model>/residual_plot``), ``diagnosis/<model>/summary`` (a markdown text document) and
 ``diagnosis/<model>/errors`` (``AnyValues``) and, for a stepwise diagnosis,
 ``diagnosis/<model>/heldout_error_by_step`` (scalars on the ``step`` sequence, labels in a
-static ``AnyValues``).
+static ``AnyValues``). ``diagnosis/<model>/error_plot`` draws the falling error as a plot
+with axes (``plot2d``): the held-out error after each accepted step, or, for a single effect,
+the error before and after it, in the baseline and with-effect colours.
+
+Measured, baseline and with-effect series are styled by ``series.ROLE_STYLES`` in every
+view (measured as grey points, the models as orange and blue lines, bars likewise).
 """
 
 from __future__ import annotations
@@ -36,9 +41,11 @@ import numpy as np
 import rerun as rr
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.viz.series import entity_name, log_indexed_series, log_scalar_series
+from trunklab.datagen.viz.plot2d import XYSeries, log_xy_plot
+from trunklab.datagen.viz.series import ROLE_STYLES, entity_name, log_indexed_series, log_scalar_series
 
-_SERIES_COLORS = {"measured": [40, 40, 40], "before": [214, 39, 40], "after": [44, 160, 44]}
+_ROLE = {"measured": "measured", "before": "baseline", "after": "with_effect"}
+_SERIES_COLORS = {kind: ROLE_STYLES[role]["color"] for kind, role in _ROLE.items()}
 
 
 def _as_columns(name: str, values, n_time: int | None = None) -> np.ndarray:
@@ -59,6 +66,29 @@ def _summary_markdown(model, effect, error_before, error_after, ranking) -> str:
         lines += ["", "| rank | effect | score |", "|---|---|---|"]
         lines += [f"| {i} | {name} | {score:.4g} |" for i, (name, score) in enumerate(ranking, 1)]
     return "\n".join(lines)
+
+
+def _log_error_plot(stream, root, error_steps, error_before, error_after, effect) -> None:
+    if error_steps:
+        labels = [label for label, _ in error_steps]
+        errors = np.array([e for _, e in error_steps], dtype=float)
+        y_name = "held-out error (relative RMS)"
+    else:
+        labels, errors = ["baseline"], [float(error_before)]
+        if error_after is not None:
+            labels.append(f"+ {effect}")
+            errors.append(float(error_after))
+        errors = np.asarray(errors)
+        y_name = "error (relative RMS)"
+    steps = np.arange(len(errors), dtype=float)
+    effect_color = ROLE_STYLES["with_effect"]["color"]
+    series = [XYSeries("baseline", steps[:1], errors[:1], ROLE_STYLES["baseline"]["color"])]
+    if len(errors) > 1:
+        # The path starts at the baseline; its markers only after it, so the orange one stays visible.
+        series += [XYSeries("path", steps, errors, effect_color, style="line"),
+                   XYSeries("after each accepted effect", steps[1:], errors[1:], effect_color)]
+    # Orange for the baseline point, blue for the path after it: the colours of the signals.
+    log_xy_plot(stream, f"{root}/error_plot", series, "step", y_name, x_tick_labels=labels, legend=False)
 
 
 def log_diagnosis(
@@ -116,7 +146,7 @@ def log_diagnosis(
     for c, channel in enumerate(names):
         for kind, array in signals.items():
             log_scalar_series(stream, f"{root}/signals/{entity_name(channel)}/{kind}", times[:, c],
-                              array[:, c], name=f"{channel} {kind}{suffix}", color=_SERIES_COLORS[kind])
+                              array[:, c], name=f"{channel} {kind}{suffix}")
 
     labels = [str(label) for label in segment_labels]
     for kind, residual in (("before", residual_before), ("after", residual_after)):
@@ -128,6 +158,13 @@ def log_diagnosis(
         stream.log(f"{root}/residual_by_segment/{kind}",
                    rr.BarChart(residual, color=_SERIES_COLORS[kind]), static=True)
         stream.log(f"{root}/residual_by_segment/{kind}", rr.AnyValues(segment_labels=labels), static=True)
+    # Overlaid bars hide the smaller after-bars; a plot shows both at every segment.
+    residual_series = [XYSeries(_ROLE[kind].replace("_", " "), np.arange(len(labels), dtype=float),
+                                np.asarray(values, dtype=float).reshape(-1), _SERIES_COLORS[kind], style="both")
+                       for kind, values in (("before", residual_before), ("after", residual_after))
+                       if values is not None]
+    log_xy_plot(stream, f"{root}/residual_plot", residual_series, "segment", "relative RMS residual",
+                x_tick_labels=labels)
 
     if error_steps:
         # The held-out error after each accepted effect, on a "step" sequence (0: the baseline).
@@ -135,6 +172,7 @@ def log_diagnosis(
                            np.array([e for _, e in error_steps], dtype=float), name="held-out error")
         stream.log(f"{root}/heldout_error_by_step", rr.AnyValues(
             step_labels=[label for label, _ in error_steps]), static=True)
+    _log_error_plot(stream, root, error_steps, error_before, error_after, effect)
     stream.log(f"{root}/errors", rr.AnyValues(
         error_before=float(error_before),
         error_after=float("nan") if error_after is None else float(error_after),

@@ -9,7 +9,9 @@ Contract:
   while training runs. Extra numeric fields are logged beside them under ``loss/``.
 - ``log_surrogate_vs_physics(stream, name, physics, surrogate, target_names)``: (n, k)
   arrays of the physics' and the surrogate's outputs on held-out samples, one ``Points2D``
-  scatter per target at ``surrogate/<name>/vs_physics/<target>`` with its identity line.
+  scatter per target at ``surrogate/<name>/vs_physics/<target>`` with its identity line,
+  and the same as plots with axes in data units (``plot2d``, identity diagonal, three to a
+  row) at ``surrogate/<name>/vs_physics_plots/<target>`` for the viewer.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 import rerun as rr
 
 from trunklab.datagen.errors import InputError
+from trunklab.datagen.viz.plot2d import XYSeries, log_xy_plot
 from trunklab.datagen.viz.series import entity_name
 
 EPOCH_TIMELINE = "epoch"
@@ -70,6 +73,9 @@ def log_surrogate_vs_physics(stream, name: str, physics, surrogate, target_names
         lo, hi = float(min(x.min(), y.min())), float(max(x.max(), y.max()))
         stream.log(f"{root}/identity", rr.LineStrips2D([[[lo, lo], [hi, hi]]], colors=[[120, 120, 120]]),
                    static=True)
+        log_xy_plot(stream, f"surrogate/{entity_name(name)}/vs_physics_plots/{entity_name(target)}",
+                    [XYSeries(f"{target}: surrogate vs physics", x, y, [31, 119, 180])],
+                    f"physics {target}", f"surrogate {target}", identity=True, grid_cell=(k // 3, k % 3))
         ss_res = float(np.sum((y - x) ** 2))
         ss_tot = float(np.sum((x - x.mean()) ** 2))
         stream.log(root, rr.AnyValues(r2=1.0 - ss_res / ss_tot if ss_tot > 0 else float("nan"),

@@ -5,22 +5,30 @@ Contract:
 - ``log_parameter_scatter(stream, model, sample_id, x, y, x_name, y_name, color_by=None,
   color_name=None)`` logs one ``Points2D`` per sample at ``sweep/<model>/scatter``; each point
   is labelled with its ``sample_id`` and coloured by ``color_by`` (viridis) when given.
-- ``log_sample_properties(stream, model, sample_id, properties)`` logs each property column
-  (name → (n,) array, units in the name) as a scalar series on the ``sample_id`` sequence
-  timeline at ``sweep/<model>/properties/<name>``, plus one static ``AnyValues`` table at
-  ``sweep/<model>/samples`` holding ``sample_id`` and every property, row-aligned. The
-  ``sample_id`` is the Parquet column of the same name, so each value is one database row.
+  With ``color_by`` it also plots that output against ``x`` and against ``y``.
+- ``log_sample_properties(stream, model, sample_id, properties, swept=())`` logs each property
+  column (name → (n,) array, units in the name) as a scalar series on the ``sample_id``
+  sequence timeline at ``sweep/<model>/properties/<name>``, plus one static ``AnyValues``
+  table at ``sweep/<model>/samples`` holding ``sample_id`` and every property, row-aligned.
+  The ``sample_id`` is the Parquet column of the same name, so each value is one database
+  row. Given the ``swept`` parameter names, every other property (an output) is plotted
+  against each swept parameter.
+
+Output-against-parameter plots are scatter plots with axes (``plot2d``), one per pair, at
+``sweep/<model>/outputs/<output>/vs_<parameter>``, laid out in one 2D scene: a row per
+output, a column per parameter.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import rerun as rr
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.viz.colors import scalar_colors
+from trunklab.datagen.viz.colors import palette_color, scalar_colors
+from trunklab.datagen.viz.plot2d import XYSeries, log_xy_plot
 from trunklab.datagen.viz.series import entity_name, log_indexed_series
 
 SAMPLE_TIMELINE = "sample_id"
@@ -56,9 +64,26 @@ def log_parameter_scatter(
                                  labels=[f"sample_id={i}" for i in ids], show_labels=False), static=True)
     stream.log(root, rr.AnyValues(x_name=x_name, y_name=y_name, color_name=color_name or "",
                                   sample_id=ids), static=True)
+    if color_by is not None:
+        name = color_name or "output"
+        _log_outputs_against_parameters(stream, model, {x_name: points[:, 0], y_name: points[:, 1]},
+                                        {name: color_by})
 
 
-def log_sample_properties(stream, model: str, sample_id, properties: Mapping[str, np.ndarray]) -> None:
+def _log_outputs_against_parameters(stream, model: str, parameters: Mapping[str, np.ndarray],
+                                    outputs: Mapping[str, np.ndarray]) -> None:
+    for row, (output, y) in enumerate(outputs.items()):
+        for column, (parameter, x) in enumerate(parameters.items()):
+            keep = np.isfinite(x) & np.isfinite(y)
+            if not keep.any():
+                continue
+            log_xy_plot(stream, f"sweep/{entity_name(model)}/outputs/{entity_name(output)}/vs_{entity_name(parameter)}",
+                        [XYSeries(output, x[keep], y[keep], palette_color(row))], parameter, output,
+                        grid_cell=(row, column))
+
+
+def log_sample_properties(stream, model: str, sample_id, properties: Mapping[str, np.ndarray],
+                          swept: Sequence[str] = ()) -> None:
     """Per-sample properties against ``sample_id`` (see the module docstring)."""
     ids = _sample_ids(sample_id)
     columns = {}
@@ -70,3 +95,9 @@ def log_sample_properties(stream, model: str, sample_id, properties: Mapping[str
         log_indexed_series(stream, f"sweep/{entity_name(model)}/properties/{entity_name(name)}",
                            SAMPLE_TIMELINE, ids, values, name=name)
     stream.log(f"sweep/{entity_name(model)}/samples", rr.AnyValues(sample_id=ids, **columns), static=True)
+    unknown = [name for name in swept if name not in columns]
+    if unknown:
+        raise InputError(f"swept: {unknown} are not among the properties")
+    if swept:
+        _log_outputs_against_parameters(stream, model, {n: columns[n] for n in swept},
+                                        {n: v for n, v in columns.items() if n not in swept})

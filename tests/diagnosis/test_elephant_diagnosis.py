@@ -138,20 +138,23 @@ def test_planted_viscosity_is_found_and_the_heldout_chi2_falls(tmp_path):
 
 
 # The stronger stiffness plants at 3 mm are the two tests above (reported, the held-out
-# misfit halving, on their own seeds); the scorecard runs all twelve cases on eight reaches.
-COVERED_ABOVE = {("stiffness_gradient", 0.5, "1"), ("anisotropic_stiffness", 0.5, "1")}
+# misfit halving, on their own seeds).
 FULL_MATRIX = [(effect, strength, noise)
                for effect, strengths in (("stiffness_gradient", (0.25, 0.5)),
                                          ("anisotropic_stiffness", (0.25, 0.5)),
                                          ("tissue_viscosity", (0.004, 0.008)))
                for strength in strengths for noise in ("1", "2")]
-# (seed, case): each case keeps the seed of its place in the full matrix.
-MATRIX = [(300 + k, case) for k, case in enumerate(FULL_MATRIX) if case not in COVERED_ABOVE]
+# (seed, case): each case keeps the seed of its place in the full matrix. The suite runs one
+# weak plant per effect (the cheapest to fit of its four); the scorecard
+# (python -m trunklab.datagen.diagnosis.scorecard) runs the whole matrix on eight reaches.
+IN_SUITE = {("stiffness_gradient", 0.25, "1"), ("anisotropic_stiffness", 0.25, "2"),
+            ("tissue_viscosity", 0.004, "2")}
+MATRIX = [(300 + k, case) for k, case in enumerate(FULL_MATRIX) if case in IN_SUITE]
 
 
 @pytest.mark.parametrize("seed, case", MATRIX, ids=[f"{e}={s}@{3 * int(n)}mm" for _, (e, s, n) in MATRIX])
 def test_every_planted_effect_ranks_first_at_two_strengths_and_two_noise_levels(tmp_path, seed, case):
-    """The matrix of the scorecard on four short reaches, a fresh seed per case: the planted
+    """Weak plants of the scorecard's matrix on four short reaches, a fresh seed per case: the planted
     effect ranks first and its 95 % interval is of the right sign. Whether it is also
     reported depends on how much the one short held-out reach shows (docs/diagnosis.md);
     a miss is allowed only where the diagnosis says these trials could not show it: the

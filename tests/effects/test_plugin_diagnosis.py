@@ -23,7 +23,9 @@ def _cli(*args):
 
 @pytest.mark.parametrize("model, plugin, planted, synth_options", [
     ("human", "human_exponential_stiffening.py", ("exponential_stiffening", 0.3),
-     ["--force-levels", "60,100,140", "--duration-s", "1.2", "--sample-rate-hz", "500"]),
+     # 250 Hz still resolves the 2-4 Hz trunk; a plug-in runs the Python Newmark, so the
+     # samples are the test's cost.
+     ["--force-levels", "60,100,140", "--duration-s", "1.0", "--sample-rate-hz", "250"]),
     ("elephant", "elephant_ventral_softening.py", ("ventral_softening", 0.3),
      ["--trials", "3", "--reach-s", "0.8,1.0"]),
 ])

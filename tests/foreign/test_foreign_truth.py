@@ -203,6 +203,9 @@ def test_diagnosis_runs_on_a_foreign_null_sdof_file(tmp_path, monkeypatch):
 
     monkeypatch.setattr(builtins, "open", spy(real_open))
     monkeypatch.setattr(io, "open", spy(real_io_open))
+    import pyarrow.csv  # the loader's CSV reader opens files in C++, past the two above
+
+    monkeypatch.setattr(pyarrow.csv, "read_csv", spy(pyarrow.csv.read_csv))
     report = diagnose("human", meas, tmp_path / "diag", progress=False, recording=False)
     monkeypatch.undo()
     assert str(meas) in opened                      # the spy sees the loader's opens

@@ -6,7 +6,6 @@ stderr with exit code 2, no traceback, and no output written."""
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import stat
 import sys
@@ -19,18 +18,8 @@ sys.path[:0] = [str(TESTS / "surrogates")]
 
 from tiny_databases import HumanFixturePhysics, write_human_db  # noqa: E402
 
+from cli_checks import one_line_error, snapshot  # noqa: E402
 from trunklab.datagen.cli import main  # noqa: E402
-
-
-def snapshot(root: Path) -> dict[str, bytes]:
-    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
-
-
-def one_line_error(code, err) -> str:
-    assert code == 2, err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
 
 
 @pytest.fixture(scope="module")
@@ -157,7 +146,7 @@ def test_train_preflights_its_outputs_before_any_work(trained, tmp_path, capsys)
     (tmp_path / "foreign").mkdir()
     (tmp_path / "foreign" / "notes.txt").write_text("mine")
     cases = [
-        (["--out", str(tmp_path / "a_file")], "not a folder"),
+        (["--out", str(tmp_path / "a_file")], "expected a folder"),
         (["--out", str(tmp_path / "a_file" / "ckpt")], "is a file"),
         (["--out", str(tmp_path / "foreign")], "holds no checkpoint"),
         (["--out", str(tmp_path / "ok"), "--json", str(tmp_path)], "is a folder"),
@@ -171,21 +160,17 @@ def test_train_preflights_its_outputs_before_any_work(trained, tmp_path, capsys)
     assert snapshot(tmp_path) == before and not (tmp_path / "ok").exists()
 
 
-def test_an_unwritable_output_is_refused_before_any_work(trained, tmp_path, capsys, monkeypatch):
-    import trunklab.datagen.io.preflight as preflight
-
+def test_an_unwritable_output_is_refused_before_any_work(trained, tmp_path, capsys):
     db, ckpt = trained
     locked = tmp_path / "locked"
     locked.mkdir()
-    real_access = os.access
-    monkeypatch.setattr(preflight.os, "access",
-                        lambda p, mode: False if Path(p) == locked else real_access(p, mode))
+    locked.chmod(0o555)  # no write bit: refused even for root, who may write anyway
     code = main(["surrogate", "eval", "--ckpt", str(ckpt), "--db", str(db),
                  "--json", str(locked / "eval.json")])
-    assert "not writable" in one_line_error(code, capsys.readouterr().err)
+    assert "read-only" in one_line_error(code, capsys.readouterr().err)
     code = main(["surrogate", "train", "--db", str(db), "--model", "human-forward",
                  "--out", str(locked / "ckpt"), "--quiet"])
-    assert "not writable" in one_line_error(code, capsys.readouterr().err)
+    assert "read-only" in one_line_error(code, capsys.readouterr().err)
     assert list(locked.iterdir()) == []
 
 

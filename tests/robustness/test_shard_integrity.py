@@ -25,6 +25,7 @@ sys.path[:0] = [str(TESTS / "sweeps"), str(TESTS / "surrogates")]
 from sweep_toy_adapter import ToyAdapter  # noqa: E402
 from tiny_databases import write_human_db  # noqa: E402
 
+from cli_checks import one_line_error, snapshot  # noqa: E402
 from trunklab.datagen.cli import main  # noqa: E402
 from trunklab.datagen.errors import InputError  # noqa: E402
 from trunklab.datagen.io import content_sha256, read_table, verify_database  # noqa: E402
@@ -59,17 +60,6 @@ def toy_definition(folder: Path, seed: int = 3) -> Path:
 
 def run(defn, out, **kw):
     return run_sweep(defn, out, progress=False, adapter=ToyAdapter(), **kw)
-
-
-def snapshot(root: Path) -> dict[str, bytes]:
-    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
-
-
-def one_line_error(code, err) -> str:
-    assert code == 2, err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
 
 
 def flip_bytes(path: Path, n: int = 200) -> None:

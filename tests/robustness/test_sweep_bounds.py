@@ -4,10 +4,11 @@ nothing allocated per sample; a bad ``--out`` is refused before any work."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
+
+from cli_checks import one_line_error
 
 from trunklab.datagen.cli import main
 
@@ -65,13 +66,6 @@ def write(tmp_path: Path, edit, name="def.toml") -> Path:
     return path
 
 
-def one_line_error(code, err) -> str:
-    assert code == 2, err
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
-
-
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_a_bad_definition_is_one_line_through_show_and_run(tmp_path, capsys, case):
     edit, words = BAD[case]
@@ -111,18 +105,14 @@ def test_show_of_a_million_samples_allocates_nothing_per_sample(tmp_path, capsys
         "mid.toml")), first=3)["first_samples"]
 
 
-def test_run_refuses_a_bad_out_before_any_work(tmp_path, capsys, monkeypatch):
-    import trunklab.datagen.io.preflight as preflight
-
+def test_run_refuses_a_bad_out_before_any_work(tmp_path, capsys):
     path = write(tmp_path, ("n_samples = 4", "n_samples = 4"))
     (tmp_path / "a_file").write_text("mine")
     locked = tmp_path / "locked"
     locked.mkdir()
-    real_access = os.access
-    monkeypatch.setattr(preflight.os, "access",
-                        lambda p, mode: False if Path(p) == locked else real_access(p, mode))
-    cases = [(tmp_path / "a_file", "not a folder"), (tmp_path / "a_file" / "db", "is a file"),
-             (locked / "db", "not writable"), (locked, "not writable")]
+    locked.chmod(0o555)  # no write bit: refused even for root, who may write anyway
+    cases = [(tmp_path / "a_file", "expected a folder"), (tmp_path / "a_file" / "db", "is a file"),
+             (locked / "db", "read-only"), (locked, "read-only")]
     before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
     for out, words in cases:
         line = one_line_error(main(["sweep", "run", str(path), "--out", str(out)]),

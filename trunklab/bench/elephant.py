@@ -9,7 +9,9 @@ ratios measured side by side in the same process:
   tip distance between the two integrators;
 * one force-estimation step: the DPP cvxpy problem re-solved with warm start, the same
   problem rebuilt and solved every step, and a scipy ``least_squares`` formulation of the
-  same objective (box bounds on dorsal, ventral and radial tensions): median ms per step.
+  same objective (box bounds on dorsal, ventral and radial tensions): median ms per step;
+* ``rod_vs_pyelastica``: the same trunk and 2 s reach in PyElastica, side by side with our
+  batch (:mod:`trunklab.bench.elephant_pyelastica`; skipped without the ``peers`` extra).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import time
 
 import numpy as np
 
+from trunklab.bench.elephant_pyelastica import rod_vs_pyelastica
 from trunklab.bench.timing import median_wall_and_cpu
 
 
@@ -165,4 +168,5 @@ def run(quick: bool = False) -> dict:
                     "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0]},
         "forward": _forward(quick),
         "force_estimation_step": _estimation(quick),
+        "rod_vs_pyelastica": rod_vs_pyelastica(quick),
     }
