@@ -1,7 +1,7 @@
 """Human diagnosis on synthetic data with a hidden effect: the right effect, or none.
 
-Each human effect is planted at two strengths and two noise levels (realistic, and three
-times realistic: 0.15 mm laser, 1.5 N load cell). The diagnosis only sees the measurement
+Each human effect is planted weak at three times the realistic noise (0.15 mm laser, 1.5 N
+load cell) and strong at the realistic noise. The diagnosis only sees the measurement
 file; the tests check only what it reports against what was planted.
 """
 
@@ -21,8 +21,10 @@ CASES = [
         ("quadratic_damping", (300.0, 800.0)),
         ("coulomb_friction", (8.0, 15.0)),
     )
-    for strength in strengths
-    for noise in ("1", "3")
+    # The weak plant at three times the noise and the strong one at realistic noise: the two
+    # corners of the matrix; the scorecard (python -m trunklab.datagen.diagnosis.scorecard)
+    # runs all four cells of every effect.
+    for strength, noise in ((strengths[0], "3"), (strengths[1], "1"))
 ]
 
 
