@@ -58,7 +58,7 @@ def _write_json(path: str, payload: dict) -> None:
 
 
 def _train(args) -> int:
-    from trunklab.datagen.io.preflight import check_output_file
+    from trunklab.datagen.atomic_output import check_output_file
     from trunklab.surrogates import train_surrogate
     from trunklab.surrogates.train import check_checkpoint_out
 
@@ -76,7 +76,7 @@ def _train(args) -> int:
 
 
 def _eval(args) -> int:
-    from trunklab.datagen.io.preflight import check_output_file
+    from trunklab.datagen.atomic_output import check_output_file
     from trunklab.surrogates import evaluate_surrogate
     from trunklab.surrogates.evaluate import jsonable
 

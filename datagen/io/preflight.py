@@ -1,10 +1,10 @@
 """Output paths checked before any work: one line instead of a traceback after it.
 
-``check_output_dir(path, flag)`` and ``check_output_file(path, flag)`` refuse, with an
-:class:`InputError` naming the flag, an output whose place is taken by the wrong kind of
-thing (a file where a folder is wanted, or the reverse), whose nearest existing folder is a
-file, or that is read-only: the checks of :mod:`trunklab.datagen.atomic_output`, which every
-command shares, plus a sweep's own (its shard folder, a sibling for a staged folder).
+``check_output_dir(path, flag)`` refuses, with an :class:`InputError` naming the flag, a
+sweep's or a checkpoint's output folder that cannot be written: the checks of
+:func:`trunklab.datagen.atomic_output.check_output_dir`, which every command shares, plus a
+sweep's own (its shard folder, a sibling for a staged folder); a file's output is checked by
+:func:`trunklab.datagen.atomic_output.check_output_file` itself.
 ``write_error`` turns an ``OSError`` raised while writing (a full disk above all) into the
 same kind of line.
 """
@@ -27,11 +27,6 @@ def check_output_dir(path: str | Path, flag: str = "--out", staged_beside: bool 
         atomic_output.check_writable_folder(atomic_output.nearest_existing(path.absolute().parent), flag, path)
     if (path / "data").exists():  # a sweep's shard folder, where one exists already
         atomic_output.check_writable_folder(path / "data", flag, path)
-
-
-def check_output_file(path: str | Path, flag: str = "--json") -> None:
-    """``path`` is, or can be created as, a file this process may write."""
-    atomic_output.check_output_file(path, flag)
 
 
 def write_error(flag: str, path, exc: OSError, after: str = "") -> InputError:

@@ -102,3 +102,19 @@ def write_mat_v73(path, variables: dict):
     with open(path, "r+b") as raw:
         raw.write(header.ljust(116, b" ") + b"\x00" * 8 + b"\x00\x02IM")
     return Path(path)
+
+
+def marker_rings(centres, n_markers=8, noise_m=0.0, rng=None):
+    """Markers around each centre in the plane normal to the backbone (radius 8 -> 2.6 cm)."""
+    tangent = np.gradient(centres, axis=1)
+    tangent /= np.linalg.norm(tangent, axis=-1, keepdims=True)
+    e1 = np.array([1.0, 0.0, 0.0]) - tangent[..., :1] * tangent
+    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
+    e2 = np.cross(tangent, e1)
+    radius = 0.08 - 0.006 * np.arange(10)
+    phi = 2 * np.pi * np.arange(n_markers) / n_markers
+    ring = centres[:, :, None] + radius[None, :, None, None] * (
+        np.cos(phi)[:, None] * e1[:, :, None] + np.sin(phi)[:, None] * e2[:, :, None])
+    if noise_m:
+        ring = ring + rng.normal(0.0, noise_m, ring.shape)
+    return ring  # (n_t, 10, n_markers, 3)

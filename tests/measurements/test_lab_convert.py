@@ -127,22 +127,6 @@ def _backbone(n_t, rate):
     return np.stack([x, 0.05 * bend, z], axis=-1)  # (n_t, 10, 3)
 
 
-def _rings(centres, n_markers=8, noise_m=0.0, rng=None):
-    """Markers around each centre in the plane normal to the backbone (radius 8 -> 2.6 cm)."""
-    tangent = np.gradient(centres, axis=1)
-    tangent /= np.linalg.norm(tangent, axis=-1, keepdims=True)
-    e1 = np.array([1.0, 0.0, 0.0]) - tangent[..., :1] * tangent
-    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
-    e2 = np.cross(tangent, e1)
-    radius = 0.08 - 0.006 * np.arange(10)
-    phi = 2 * np.pi * np.arange(n_markers) / n_markers
-    ring = centres[:, :, None] + radius[None, :, None, None] * (
-        np.cos(phi)[:, None] * e1[:, :, None] + np.sin(phi)[:, None] * e2[:, :, None])
-    if noise_m:
-        ring = ring + rng.normal(0.0, noise_m, ring.shape)
-    return ring  # (n_t, 10, n_markers, 3)
-
-
 def _elephant_map(files, **markers):
     return mapping_from_dict({
         "model": "elephant", "markers": markers,
@@ -159,7 +143,7 @@ def _lab_markers(ring):
 
 def test_rings_in_lab_axes_and_millimetres_become_section_centres(tmp_path):
     truth = _backbone(60, 200.0)
-    markers = _lab_markers(_rings(truth))
+    markers = _lab_markers(lw.marker_rings(truth))
     lw.write_trc(tmp_path / "r.trc", markers, 200.0, unit="mm", dropped=(17,))
     out = convert_lab_file(tmp_path / "r.trc", _elephant_map([("R1", "r.trc")], axes=["x", "-z", "y"],
                                                              origin=[1000.0, 2000.0, 500.0]))
@@ -176,7 +160,7 @@ def test_rings_in_lab_axes_and_millimetres_become_section_centres(tmp_path):
 def test_ring_gaps_short_filled_long_tolerated_with_five_left_else_an_error(tmp_path):
     truth = _backbone(40, 100.0)
     rng = np.random.default_rng(3)
-    markers = _lab_markers(_rings(truth, noise_m=5e-4, rng=rng))
+    markers = _lab_markers(lw.marker_rings(truth, noise_m=5e-4, rng=rng))
     markers["S03_1"][10:13] = np.nan        # 30 ms: filled
     markers["S05_2"][5:30] = np.nan         # 250 ms: left open, the ring keeps 7 markers
     lw.write_c3d(tmp_path / "g.c3d", markers=markers, point_rate=100.0, point_unit="mm")

@@ -99,19 +99,6 @@ def test_a_mapped_c3d_force_and_laser_file_gives_the_report_of_our_csv(tmp_path)
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
-def _rings(centres, rng, noise_m):
-    tangent = np.gradient(centres, axis=1)
-    tangent /= np.linalg.norm(tangent, axis=-1, keepdims=True)
-    e1 = np.array([1.0, 0.0, 0.0]) - tangent[..., :1] * tangent
-    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
-    e2 = np.cross(tangent, e1)
-    radius = 0.08 - 0.006 * np.arange(10)
-    phi = 2 * np.pi * np.arange(8) / 8
-    ring = centres[:, :, None] + radius[None, :, None, None] * (
-        np.cos(phi)[:, None] * e1[:, :, None] + np.sin(phi)[:, None] * e2[:, :, None])
-    return ring + rng.normal(0.0, noise_m, ring.shape)
-
-
 def test_a_mapped_c3d_marker_file_gives_the_report_of_its_backbone_within_the_fit_error(tmp_path):
     from trunklab.datagen.measurements.synthesize import synthesize
 
@@ -124,7 +111,7 @@ def test_a_mapped_c3d_marker_file_gives_the_report_of_its_backbone_within_the_fi
     lines += [f"{s} = [" + ", ".join(f'"R{s}_{k}"' for k in range(8)) + "]" for s in range(1, 11)]
     for trial, rows in frame.groupby("trial", sort=False):
         centres = np.stack([rows[a].to_numpy().reshape(-1, 10) for a in ("x_m", "y_m", "z_m")], axis=-1)
-        ring = _rings(centres, rng, 5e-4)
+        ring = lw.marker_rings(centres, noise_m=5e-4, rng=rng)
         lab = np.stack([ring[..., 0], ring[..., 2], -ring[..., 1]], axis=-1) * 1e3 + [1000.0, 2000.0, 500.0]
         lw.write_c3d(tmp_path / f"{trial}.c3d", markers={f"R{s + 1}_{k}": lab[:, s, k]
                                                          for s in range(10) for k in range(8)},

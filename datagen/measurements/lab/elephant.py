@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.measurements.lab.readers import read_lab_file
+from trunklab.datagen.measurements.lab.readers import trial_recordings
 from trunklab.datagen.measurements.lab.signals import fill_gaps, resample
 from trunklab.datagen.measurements.lab.units import si_factor
 
@@ -53,18 +53,9 @@ class RingFit:
 
 def elephant_frame(path: str | Path, lab_map):
     from trunklab.datagen.elephant.dynamics import CONTROL_HZ
-    from trunklab.datagen.measurements.lab.mapping import TrialMap
 
-    path = Path(path)
-    trials = lab_map.trials or (TrialMap(name=path.stem),)
     frames, notes, warnings, fits = [], [], [], []
-    recordings: dict = {}
-    for trial in trials:
-        file = path if trial.file is None else path.parent / trial.file
-        if file not in recordings:  # several trials may be cut from one recording
-            recording = recordings[file] = read_lab_file(file, lab_map.file)
-            warnings += [f"{recording.source}: {n}" for n in recording.notes]
-        recording = recordings[file]
+    for trial, recording in trial_recordings(path, lab_map, warnings):
         if recording.markers is None:
             raise InputError(f"{recording.source}: the file holds no markers")
         fit, trial_warnings, unit = _trial_fit(recording.markers, trial, lab_map.markers, recording.source)

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.measurements.lab.readers import read_lab_file
+from trunklab.datagen.measurements.lab.readers import trial_recordings
 from trunklab.datagen.measurements.lab.signals import (
     anti_alias,
     clipped_fraction,
@@ -34,27 +34,13 @@ CLIPPED_WARN_FRACTION = 0.005
 
 
 def human_frame(path: str | Path, lab_map) -> tuple[pd.DataFrame, list[str], list[str]]:
-    path = Path(path)
-    trials = lab_map.trials or (_default_trial(path),)
     frames, notes, warnings = [], [], []
-    recordings: dict = {}
-    for trial in trials:
-        file = path if trial.file is None else path.parent / trial.file
-        if file not in recordings:  # several trials may be cut from one recording
-            recording = recordings[file] = read_lab_file(file, lab_map.file)
-            warnings += [f"{recording.source}: {n}" for n in recording.notes]
-        recording = recordings[file]
+    for trial, recording in trial_recordings(path, lab_map, warnings):
         frame, trial_notes, trial_warnings = _trial_frame(recording, trial, lab_map)
         frames.append(frame)
         notes += trial_notes
         warnings += [f"trial {trial.name}: {w}" for w in trial_warnings]
     return pd.concat(frames, ignore_index=True), notes, warnings
-
-
-def _default_trial(path: Path):
-    from trunklab.datagen.measurements.lab.mapping import TrialMap
-
-    return TrialMap(name=path.stem)
 
 
 def _channel_si(recording, channel_map, quantity, trial, max_gap_s, warnings):

@@ -3,7 +3,8 @@
 Contract: :func:`read_lab_file(path, layout)` reads ``.c3d`` (ezc3d), ``.trc`` (plain text),
 ``.mat`` (scipy.io or h5py) and ``.csv``/``.tsv``/``.txt`` (the lab's own columns) into a
 :class:`~.recording.LabRecording`; any other extension, or a file that is not there, is an
-InputError.
+InputError. :func:`trial_recordings(path, lab_map, warnings)` yields each trial of a map with
+the recording it is cut from, each file read once, its reader's notes added to ``warnings``.
 """
 
 from __future__ import annotations
@@ -40,3 +41,18 @@ def read_lab_file(path: str | Path, layout) -> LabRecording:
 
         return read_lab_csv(path, layout)
     raise InputError(f"{Path(path).name}: expected one of {', '.join(SUFFIXES)} with --map")
+
+
+def trial_recordings(path: str | Path, lab_map, warnings: list[str]):
+    """(trial, recording) for each trial of ``lab_map`` (one trial named after the file where
+    the map lists none); a trial's ``file`` is relative to ``path``'s folder."""
+    from trunklab.datagen.measurements.lab.mapping import TrialMap
+
+    path = Path(path)
+    recordings: dict = {}
+    for trial in lab_map.trials or (TrialMap(name=path.stem),):
+        file = path if trial.file is None else path.parent / trial.file
+        if file not in recordings:  # several trials may be cut from one recording
+            recordings[file] = read_lab_file(file, lab_map.file)
+            warnings += [f"{recordings[file].source}: {n}" for n in recordings[file].notes]
+        yield trial, recordings[file]
