@@ -57,8 +57,9 @@ ALIASES = {
                                   "seconds_per_trajectory_batch1", "seconds_per_trajectory_batch_large",
                                   "seconds_per_trajectory_solve_ivp")),
     "dpp_vs_rebuilt_cvxpy": ("trunklab.bench.elephant", "force_estimation_step", "speedup_dpp_vs_rebuilt",
-                             ("dpp_vs_rebuilt_rel_gap", "least_squares_rel_gap_to_dpp"),
-                             ("ms_per_step_dpp_warm", "ms_per_step_rebuilt", "ms_per_step_scipy_least_squares",
+                             ("dpp_vs_rebuilt_rel_gap", "least_squares_rel_gap_to_dpp", "dpp_vs_cvxpy_solve_rel_gap"),
+                             ("ms_per_step_dpp_warm", "cpu_ms_per_step_dpp_warm", "ms_per_step_cvxpy_solve",
+                              "speedup_dpp_vs_cvxpy_solve", "ms_per_step_rebuilt", "ms_per_step_scipy_least_squares",
                               "solver", "n_steps")),
 }
 

@@ -23,10 +23,18 @@ Each step k solves (the paper's lsqnonlin inside ode45, replaced by a convex pro
 
 r_k = M a_k - F_passive(q_k, v_k) - m g + drag is the force the muscles must supply,
 G_k (135 x 27) maps the per-segment forces through the current rod directions, F0 = m_total
-g, and W = diag(1 / bound) makes the weights dimensionless. With G / F0 = Q R, the three
-quadratic terms are folded into one ||R' f - c'||^2 (R' the Cholesky factor of
-R^T R + (lam_T + lam_S) W^2, 27 x 27), so the problem has one atom, one constant matrix
-inequality and two small Parameters.
+g, and W = diag(1 / bound) makes the weights dimensionless. The solver works in u = W f
+(each force over its bound). With G / F0 = Q R, the three quadratic terms are folded into
+one ||R' u - c'||^2 (R' the Cholesky factor of S R^T R S + (lam_T + lam_S) I, S = W^-1,
+27 x 27), so the problem has one atom, one constant matrix inequality and two small
+Parameters.
+
+Solving: :class:`StepProblem` is a DPP cvxpy problem built once. By default each step is
+re-solved from its canonical data (:mod:`canonical_solve`: cvxpy canonicalises once, each
+step refreshes only the parameter-dependent solver data and calls Clarabel directly): about
+a quarter of the CPU time of ``problem.solve(warm_start=True)`` (``trunklab bench``), which
+stays available (``fast=False``) and gives the same numbers (same canonical data, solver
+and settings).
 
 Differentiation: positions (for the rod geometry), velocities and accelerations come from
 one Savitzky-Golay filter (window 11 samples = 0.11 s at 100 Hz, cubic), which smooths
@@ -44,6 +52,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import solve_triangular
 from scipy.signal import savgol_filter
 
 from trunklab.datagen.elephant.rods import internal_forces
@@ -55,6 +64,12 @@ MAX_MUSCLE_STRESS_PA = 3.0e5
 SG_WINDOW, SG_POLYORDER = 11, 3
 TIKHONOV_WEIGHT = 1e-6
 OK_STATUSES = ("optimal",)
+# Clarabel settings, the same on the fast and the problem.solve path. Iterative refinement
+# of the KKT solves is off: in the scaled variables the KKT system is well conditioned, and
+# with it off the solutions change by 2e-13 to 3e-10 and agree with scipy's bounded least
+# squares exactly as well (1.3e-8 median, 1.1e-6 worst over 15 steps with active bounds),
+# for a quarter less time per step.
+SOLVER_SETTINGS = {"iterative_refinement_enable": False}
 
 
 @dataclass(frozen=True)
@@ -107,56 +122,88 @@ def differentiate(t_s: np.ndarray, positions_m: np.ndarray):
 
 
 class StepProblem:
-    """The per-step problem, built once with cp.Parameter and re-solved with warm start."""
+    """The per-step problem, built once with cp.Parameter and re-solved from its canonical data.
 
-    def __init__(self, trunk: ElephantTrunk, solver: str = "CLARABEL"):
+    ``solve`` (``fast=True``, the default) re-solves through :class:`CanonicalClarabel`:
+    canonicalised once, then per step only the parameter-dependent solver data are refreshed
+    and Clarabel is called directly. ``fast=False`` keeps ``problem.solve(warm_start=True)``;
+    both give the same canonical problem to the same solver with the same settings.
+    """
+
+    def __init__(self, trunk: ElephantTrunk, solver: str = "CLARABEL", fast: bool = True,
+                 solver_settings: dict | None = None):
         import cvxpy as cp
+
+        from trunklab.datagen.elephant.canonical_solve import SOLVER, CanonicalClarabel
 
         nseg = trunk.n_segments
         self.n = 3 * nseg
         long_max, rad_max = force_bounds_N(trunk)
         scale = np.empty((nseg, 3))
         scale[:, 0], scale[:, 1], scale[:, 2] = long_max, long_max, rad_max
-        w = 1.0 / scale.ravel()
-        self.w = w
-        # The three quadratic terms are folded into one least squares ||R' f - c'||^2 with
-        # R'^T R' = R^T R + (lam_T + lam_S) W^2 and R'^T c' = R^T c + lam_S W^2 f_prev (equal
-        # up to a constant): one atom and a 27 x 27 Parameter keep cvxpy's per-solve
-        # overhead small. R' enters as a Parameter times the Variable, which is DPP.
+        self.force_scale_N = scale.ravel()
+        self.w = 1.0 / self.force_scale_N
+        # The variable is u = W f (each force over its bound, so of order one): in newtons
+        # the solver's KKT system is badly scaled, and on a typical step Clarabel needed 12
+        # iterations instead of 7 for the same solution. W f = u, so the weights become
+        # plain ||u||^2 terms.
+        self.u = cp.Variable(self.n, name="scaled_segment_forces")
+        # The three quadratic terms are folded into one least squares ||R' u - c'||^2 with
+        # R'^T R' = S R^T R S + (lam_T + lam_S) I and R'^T c' = S R^T c + lam_S u_prev (S =
+        # diag(force_scale_N); equal up to a constant): one atom and a 27 x 27 Parameter keep
+        # the canonical problem small. R' enters as a Parameter times the Variable: DPP.
         self.R = cp.Parameter((self.n, self.n), name="R_combined")
         self.c = cp.Parameter(self.n, name="c_combined")
-        self.f = cp.Variable(self.n, name="segment_forces")
-        # Tension-only and upper bounds as one constant matrix inequality A f <= b: dorsal
-        # (F_mL + dF_L/2) and ventral (F_mL - dF_L/2) in [0, F_max,L], F_R in [0, F_max,R].
-        rows, bounds = [], []
+        # Tension-only and upper bounds as one constant matrix inequality A u <= b: dorsal
+        # (F_mL + dF_L/2) and ventral (F_mL - dF_L/2) in [0, F_max,L], F_R in [0, F_max,R],
+        # each row divided by its bound, so b is 1 or 0.
+        rows, row_bound_N = [], []
         for s_ in range(nseg):
             for coef, hi in (((0.5, 1.0, 0.0), long_max[s_]), ((-0.5, 1.0, 0.0), long_max[s_]),
                              ((0.0, 0.0, 1.0), rad_max[s_])):
                 row = np.zeros(self.n)
                 row[3 * s_: 3 * s_ + 3] = coef
                 rows += [row, -row]
-                bounds += [hi, 0.0]
-        self.A = np.array(rows)
-        self.b = np.array(bounds)
-        self.constraints = [self.A @ self.f <= self.b]
-        objective = cp.sum_squares(self.R @ self.f - self.c)
+                row_bound_N += [hi, hi]
+        self.row_bound_N = np.array(row_bound_N)
+        self.A = np.array(rows) * self.force_scale_N[None, :] / self.row_bound_N[:, None]
+        self.b = np.tile([1.0, 0.0], self.A.shape[0] // 2)
+        self.constraints = [self.A @ self.u <= self.b]
+        objective = cp.sum_squares(self.R @ self.u - self.c)
         self.problem = cp.Problem(cp.Minimize(objective), self.constraints)
         if not self.problem.is_dcp(dpp=True):
             raise RuntimeError("force-estimation problem is not DPP")
         self.solver = solver
+        if solver_settings is None:
+            solver_settings = SOLVER_SETTINGS if solver == SOLVER else {}
+        self.solver_settings = dict(solver_settings)
+        self.fast = bool(fast) and solver == SOLVER
+        self.canonical = CanonicalClarabel(self.problem, self.solver_settings) if self.fast else None
+
+    def parameter_values(self, R, c, f_prev, lam_s) -> dict:
+        """{Parameter: value} folding one step's (R, c), anchor f_prev (N) and weight lam_s."""
+        S = self.force_scale_N
+        normal = (R * S[None, :]).T @ (R * S[None, :])
+        normal[np.diag_indices(self.n)] += TIKHONOV_WEIGHT + lam_s
+        rhs = S * (R.T @ c) + lam_s * (self.w * f_prev)
+        chol = np.linalg.cholesky(normal)  # lower L, L L^T = normal; R' = L^T
+        return {self.R: chol.T, self.c: solve_triangular(chol, rhs, lower=True, check_finite=False)}
 
     def solve(self, R, c, f_prev, lam_s):
-        w2 = self.w**2
-        normal = R.T @ R + np.diag((TIKHONOV_WEIGHT + lam_s) * w2)
-        rhs = R.T @ c + lam_s * w2 * f_prev
-        chol = np.linalg.cholesky(normal)  # lower L, L L^T = normal; R' = L^T
-        self.R.value = chol.T
-        self.c.value = np.linalg.solve(chol, rhs)
-        self.problem.solve(solver=self.solver, warm_start=True)
-        status = self.problem.status
-        value = self.f.value if self.f.value is not None else np.full(self.n, np.nan)
-        dual = self.constraints[0].dual_value
-        active = 0 if dual is None else int(np.sum(np.abs(dual) > 1e-6))
+        """(forces (27,) N, solver status, number of active bounds) of one step."""
+        values = self.parameter_values(R, c, f_prev, lam_s)
+        if self.fast:
+            status, primal, duals = self.canonical.solve(values, (self.u,), (self.constraints[0],))
+            return self._result(status, primal[self.u], duals[self.constraints[0]])
+        for param, value in values.items():
+            param.value = value
+        self.problem.solve(solver=self.solver, warm_start=True, **self.solver_settings)
+        return self._result(self.problem.status, self.u.value, self.constraints[0].dual_value)
+
+    def _result(self, status, u, dual):
+        value = self.force_scale_N * u if u is not None else np.full(self.n, np.nan)
+        # Duals back in the units of the unscaled rows (per newton), as the count always was.
+        active = 0 if dual is None else int(np.sum(np.abs(dual / self.row_bound_N) > 1e-6))
         return value, status, active
 
 

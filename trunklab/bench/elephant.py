@@ -7,9 +7,11 @@ ratios measured side by side in the same process:
   integrator at batch 1 and batch 256 (32 when quick), against scipy ``solve_ivp`` RK45 on
   the same controls and initial state: seconds per trajectory, speed-ups, and the largest
   tip distance between the two integrators;
-* one force-estimation step: the DPP cvxpy problem re-solved with warm start, the same
-  problem rebuilt and solved every step, and a scipy ``least_squares`` formulation of the
-  same objective (box bounds on dorsal, ventral and radial tensions): median ms per step;
+* one force-estimation step: the DPP cvxpy problem built once and re-solved from its
+  canonical data with Clarabel directly, the same built-once problem through cvxpy's
+  ``problem.solve(warm_start=True)``, the problem rebuilt and solved every step, and a scipy
+  ``least_squares`` formulation of the same objective (box bounds on dorsal, ventral and
+  radial tensions): median ms per step (wall and CPU) and the agreement of the solutions;
 * ``rod_vs_pyelastica``: the same trunk and 2 s reach in PyElastica, side by side with our
   batch (:mod:`trunklab.bench.elephant_pyelastica`; skipped without the ``peers`` extra).
 """
@@ -82,6 +84,8 @@ def _forward(quick: bool) -> dict:
 
 
 def _estimation(quick: bool) -> dict:
+    import os
+
     import cvxpy as cp
     from scipy.optimize import least_squares
 
@@ -90,6 +94,7 @@ def _estimation(quick: bool) -> dict:
     from trunklab.datagen.elephant.synthetic import generate_reaching_trials
     from trunklab.datagen.elephant.trunk import ElephantTrunk
 
+    load_start = os.getloadavg()[0]
     trunk = ElephantTrunk()
     _, truth = generate_reaching_trials(1, seed=3, trunk=trunk)
     x, v, a = differentiate(truth.t_s[0], truth.positions_m[0])
@@ -102,34 +107,52 @@ def _estimation(quick: bool) -> dict:
         q, R = np.linalg.qr(G / f_ref)
         systems.append((G, r, R, q.T @ (r / f_ref)))
     lam = 1e-4
+    # The fast path (canonical data + Clarabel directly) and cvxpy's own problem.solve on
+    # the same problem, each built once and compiled outside the timing.
     problem = StepProblem(trunk)
+    reference = StepProblem(trunk, fast=False)
     f_prev = np.zeros(problem.n)
-    problem.solve(systems[0][2], systems[0][3], f_prev, lam)  # compile once, outside timing
+    problem.solve(systems[0][2], systems[0][3], f_prev, lam)
+    reference.solve(systems[0][2], systems[0][3], f_prev, lam)
 
-    dpp_times, rebuild_times, lsq_times, agree, dpp_cpu, rebuilt_gap = [], [], [], [], [], []
+    long_max, rad_max = force_bounds_N(trunk)
+    w = 1.0 / np.stack([long_max, long_max, rad_max], -1).ravel()
+    # least_squares variables: (dorsal, ventral, radial) tensions, so the tension-only
+    # constraints become box bounds; T maps them back to (dF_L, F_mL, F_R).
+    T = np.zeros((problem.n, problem.n))
+    for s in range(problem.n // 3):
+        T[3 * s, 3 * s], T[3 * s, 3 * s + 1] = 1.0, -1.0
+        T[3 * s + 1, 3 * s], T[3 * s + 1, 3 * s + 1] = 0.5, 0.5
+        T[3 * s + 2, 3 * s + 2] = 1.0
+    hi = np.stack([long_max, long_max, rad_max], -1).ravel()
+
+    def rel_gap(f, f_base):
+        return float(np.linalg.norm(f - f_base) / max(np.linalg.norm(f_base), 1e-9))
+
+    wall = {"fast": [], "cvxpy_solve": [], "rebuilt": [], "lsq": []}
+    cpu = {"fast": [], "cvxpy_solve": []}
+    agree_lsq, gap_solve, gap_rebuilt, active, statuses = [], [], [], [], set()
     for G, r, R, c in systems:
         start, start_cpu = time.perf_counter(), time.process_time()
-        f_dpp, _, _ = problem.solve(R, c, f_prev, lam)
-        dpp_times.append(time.perf_counter() - start)
-        dpp_cpu.append(time.process_time() - start_cpu)
+        f_dpp, status, n_active = problem.solve(R, c, f_prev, lam)
+        wall["fast"].append(time.perf_counter() - start)
+        cpu["fast"].append(time.process_time() - start_cpu)
+        statuses.add(status)
+        active.append(n_active)
+
+        start, start_cpu = time.perf_counter(), time.process_time()
+        f_solve, _, n_active_solve = reference.solve(R, c, f_prev, lam)
+        wall["cvxpy_solve"].append(time.perf_counter() - start)
+        cpu["cvxpy_solve"].append(time.process_time() - start_cpu)
+        gap_solve.append(rel_gap(f_solve, f_dpp))
+        if n_active_solve != n_active:
+            statuses.add("active-bound count differs from problem.solve")
 
         start = time.perf_counter()
-        fresh = StepProblem.__new__(StepProblem)
-        StepProblem.__init__(fresh, trunk)
+        fresh = StepProblem(trunk, fast=False)
         f_fresh, _, _ = fresh.solve(R, c, f_prev, lam)
-        rebuild_times.append(time.perf_counter() - start)
-        rebuilt_gap.append(float(np.linalg.norm(f_fresh - f_dpp) / max(np.linalg.norm(f_dpp), 1e-9)))
-
-        long_max, rad_max = force_bounds_N(trunk)
-        w = 1.0 / np.stack([long_max, long_max, rad_max], -1).ravel()
-        # Variables (dorsal, ventral, radial) tensions: the tension-only constraints become
-        # box bounds; map back to (dF_L, F_mL, F_R).
-        T = np.zeros((problem.n, problem.n))
-        for s in range(problem.n // 3):
-            T[3 * s, 3 * s], T[3 * s, 3 * s + 1] = 1.0, -1.0
-            T[3 * s + 1, 3 * s], T[3 * s + 1, 3 * s + 1] = 0.5, 0.5
-            T[3 * s + 2, 3 * s + 2] = 1.0
-        hi = np.stack([long_max, long_max, rad_max], -1).ravel()
+        wall["rebuilt"].append(time.perf_counter() - start)
+        gap_rebuilt.append(rel_gap(f_fresh, f_dpp))
 
         def residual(z):
             f = T @ z
@@ -140,20 +163,33 @@ def _estimation(quick: bool) -> dict:
         start = time.perf_counter()
         sol = least_squares(residual, np.clip(np.linalg.pinv(T) @ f_prev, 0, hi), jac=lambda z: jac,
                             bounds=(np.zeros(problem.n), hi), method="trf")
-        lsq_times.append(time.perf_counter() - start)
-        agree.append(float(np.linalg.norm(T @ sol.x - f_dpp) / max(np.linalg.norm(f_dpp), 1e-9)))
+        wall["lsq"].append(time.perf_counter() - start)
+        agree_lsq.append(rel_gap(T @ sol.x, f_dpp))
         f_prev = f_dpp
+    ms = {key: 1e3 * float(np.median(val)) for key, val in wall.items()}
+    cpu_ms = {key: 1e3 * float(np.median(val)) for key, val in cpu.items()}
     return {
         "n_steps": int(n_steps),
         "solver": problem.solver,
         "cvxpy_version": cp.__version__,
-        "ms_per_step_dpp_warm": 1e3 * float(np.median(dpp_times)),
-        "cpu_ms_per_step_dpp_warm": 1e3 * float(np.median(dpp_cpu)),
-        "ms_per_step_rebuilt": 1e3 * float(np.median(rebuild_times)),
-        "ms_per_step_scipy_least_squares": 1e3 * float(np.median(lsq_times)),
-        "speedup_dpp_vs_rebuilt": float(np.median(rebuild_times) / np.median(dpp_times)),
-        "least_squares_rel_gap_to_dpp": float(np.median(agree)),
-        "dpp_vs_rebuilt_rel_gap": float(np.max(rebuilt_gap)),
+        "path": "canonical data once (get_problem_data), per step tensor refresh + Clarabel update/solve",
+        "target_ms_per_step": 2.0,
+        "ms_per_step_dpp_warm": ms["fast"],
+        "cpu_ms_per_step_dpp_warm": cpu_ms["fast"],
+        "ms_per_step_cvxpy_solve": ms["cvxpy_solve"],
+        "cpu_ms_per_step_cvxpy_solve": cpu_ms["cvxpy_solve"],
+        "speedup_dpp_vs_cvxpy_solve": ms["cvxpy_solve"] / ms["fast"],
+        "cpu_speedup_dpp_vs_cvxpy_solve": cpu_ms["cvxpy_solve"] / cpu_ms["fast"],
+        "ms_per_step_rebuilt": ms["rebuilt"],
+        "ms_per_step_scipy_least_squares": ms["lsq"],
+        "speedup_dpp_vs_rebuilt": ms["rebuilt"] / ms["fast"],
+        "least_squares_rel_gap_to_dpp": float(np.median(agree_lsq)),
+        "least_squares_rel_gap_to_dpp_max": float(np.max(agree_lsq)),
+        "dpp_vs_cvxpy_solve_rel_gap": float(np.max(gap_solve)),
+        "dpp_vs_rebuilt_rel_gap": float(np.max(gap_rebuilt)),
+        "steps_with_active_bounds": int(np.sum(np.array(active) > 0)),
+        "statuses": sorted(statuses),
+        "load_average_start_end": [float(load_start), float(os.getloadavg()[0])],
     }
 
 
