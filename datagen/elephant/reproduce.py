@@ -3,8 +3,8 @@
 Contract: :func:`reproduce(n_trials, seed)` returns a JSON-ready dict with ``force_estimation``
 (incl. ``force_rel_error`` against the true synthetic forces and its growth with noise),
 ``laws`` (coefficients, R^2, adjusted R^2, RMSE per segment), ``errors`` (per-segment K and
-L MAE for B and BE, ``tip_mae_*``, ``tip_rmae_B``, ``tip_rmae_BE``, ``volume_pct_mae``),
-``correlation_signs`` (booleans) and ``paper`` (the published figures side by side).
+L MAE for B, BE and unclassified trials, ``tip_mae_*``, ``tip_rmae_B``, ``tip_rmae_BE``,
+``tip_rmae_none``, ``volume_pct_mae``), ``correlation_signs`` (booleans) and ``paper`` (the published figures side by side).
 
 Steps, as in the paper:
 
@@ -18,6 +18,23 @@ Steps, as in the paper:
    compared with the trial's: curvature and length MAE per segment, tip MAE (x-z plane)
    and tip RMAE = MAE / length of the trial's tip path (the paper's rel_MAE), and the
    volume's mean absolute deviation from the resting volume in percent.
+
+Trials are scored by their kinematic class (the paper's thresholds, as its Table 1 is); a trial
+below both thresholds is scored apart as ``none`` (``tip_rmae_none`` ...) and listed in
+``errors["unclassified_trials"]`` with its intended class. ``errors["per_trial"]`` lists, per
+trial, its label, its intended class, the tip path length, tip MAE and RMAE, the volume
+deviation, and ``tip_progress_deviation``: the mean over samples of |p(t) - t/T|, p the
+tip's progress along its start-to-end chord (0 for a trial that progresses as Eqs. 15-16
+interpolate).
+
+Ablation options (keyword arguments, the defaults being the pipeline above; used by
+``python -m trunklab.bench.elephant_ablation``): ``trial_options`` are passed to
+:func:`generate_reaching_trials` (progress profile, reach scales, durations, dorsal
+markers and their noise); ``smoothness_weight`` fixes lam_S instead of the L-curve;
+``shapes_from="measured"`` takes K, L and the scored backbone from the measurement frame
+(e.g. ellipse-fitted dorsal markers) instead of the noise-free centres; ``targets="trial"``
+drives the reproduction with the trial's own K(t), L(t) at 100 Hz instead of Eqs. 15-16,
+which separates the interpolation's share of the error from the laws' and the dynamics'.
 """
 
 from __future__ import annotations
@@ -28,7 +45,8 @@ from trunklab.datagen.elephant.dynamics import CONTROL_HZ, simulate_batch
 from trunklab.datagen.elephant.kinematics import segment_curvature, segment_lengths, trunk_volume
 from trunklab.datagen.elephant.laws import fit_stereotypical_laws, invert_laws
 from trunklab.datagen.elephant.reaching import interpolate_shapes
-from trunklab.datagen.elephant.synthetic import generate_reaching_trials
+from trunklab.datagen.elephant.synthetic import generate_reaching_trials, trials_from_frame
+from trunklab.datagen.errors import InputError
 from trunklab.datagen.elephant.trunk import ElephantTrunk
 
 PAPER = {
@@ -41,6 +59,8 @@ PAPER = {
     "correlation_signs": {"F_R_vs_F_mL": "negative", "F_R_vs_L": "positive", "K_vs_dF_L": "positive"},
 }
 NOISE_LEVELS_M = (0.0, 2.5e-4, 1e-3)
+SHAPE_SOURCES = ("truth", "measured")
+TARGETS = ("interpolated", "trial")
 
 
 def _rel_error(est, true) -> float:
@@ -65,6 +85,16 @@ def _estimate_all(trunk, truth, lam, rng, noise_m=0.0, trials=None, window=slice
     return out
 
 
+def _tip_progress_deviation(tip_xz: np.ndarray) -> float:
+    """Mean |p(t) - t/T| of the tip's progress p along its start-to-end chord (x-z)."""
+    chord = tip_xz[-1] - tip_xz[0]
+    norm2 = float(chord @ chord)
+    if norm2 <= 0:
+        return float("nan")
+    progress = (tip_xz - tip_xz[0]) @ chord / norm2
+    return float(np.mean(np.abs(progress - np.linspace(0.0, 1.0, tip_xz.shape[0]))))
+
+
 def _correlations(K, L, F):
     """Per-segment Pearson correlations of the three expected pairs."""
     pairs = {"F_R_vs_F_mL": (F[..., 2], F[..., 1]), "F_R_vs_L": (F[..., 2], L), "K_vs_dF_L": (K, F[..., 0])}
@@ -75,23 +105,34 @@ def _correlations(K, L, F):
 
 
 def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(),
-              progress: bool = True) -> dict:
+              progress: bool = True, trial_options: dict | None = None,
+              smoothness_weight: float | None = None, shapes_from: str = "truth",
+              targets: str = "interpolated") -> dict:
     """Run the pipeline; see the module docstring."""
     from trunklab.datagen.progress import progress_bar
 
     from trunklab.datagen.elephant.estimation import choose_smoothness_weight
 
+    if shapes_from not in SHAPE_SOURCES:
+        raise InputError(f"shapes_from must be one of {', '.join(SHAPE_SOURCES)}, got {shapes_from!r}")
+    if targets not in TARGETS:
+        raise InputError(f"targets must be one of {', '.join(TARGETS)}, got {targets!r}")
+    if smoothness_weight is not None and not (np.isfinite(smoothness_weight) and smoothness_weight >= 0):
+        raise InputError(f"smoothness_weight must be >= 0, got {smoothness_weight!r}")
     trunk = ElephantTrunk(effects=effects)
     rng = np.random.default_rng(seed + 1)
     bar = progress_bar(total=5, desc="elephant reproduce", enabled=progress)
-    frame, truth = generate_reaching_trials(n_trials, seed, trunk=trunk)
+    frame, truth = generate_reaching_trials(n_trials, seed, trunk=trunk, **(trial_options or {}))
     classes = frame.groupby("trial")["movement_class"].first().to_dict()
     bar.update()
 
     # The L-curve and the noise study use the first 1.2 s of trial 0 (enough steps for the
     # smoothness term to matter, and it keeps a default run near a minute).
     probe = slice(0, 121)
-    lcurve = choose_smoothness_weight(trunk, truth.t_s[0][probe], truth.positions_m[0][probe])
+    if smoothness_weight is None:
+        lcurve = choose_smoothness_weight(trunk, truth.t_s[0][probe], truth.positions_m[0][probe])
+    else:
+        lcurve = {"smoothness_weight": float(smoothness_weight), "fixed": True}
     lam = lcurve["smoothness_weight"]
     estimates = _estimate_all(trunk, truth, lam, rng, noise_m)
     est_f = [e.segment_forces_N for e in estimates]
@@ -116,7 +157,11 @@ def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(
     }
     bar.update()
 
-    centres = [p[:, ::5, :] for p in truth.positions_m]
+    if shapes_from == "truth":
+        centres = [p[:, ::5, :] for p in truth.positions_m]
+    else:  # what the measurement frame holds (noisy or ellipse-fitted centres)
+        measured = trials_from_frame(frame)
+        centres = [measured[k][1] for k in range(len(truth.t_s))]
     K_all = np.concatenate([segment_curvature(c) for c in centres])
     L_all = np.concatenate([segment_lengths(c) for c in centres])
     F_all = np.concatenate(est_f)
@@ -128,7 +173,11 @@ def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(
     controls, n_ctrl = [], []
     for k, c in enumerate(centres):
         K, L = segment_curvature(c), segment_lengths(c)
-        _, Kt, Lt = interpolate_shapes(K[0], K[-1], L[0], L[-1], truth.duration_s[k], CONTROL_HZ)
+        if targets == "interpolated":
+            _, Kt, Lt = interpolate_shapes(K[0], K[-1], L[0], L[-1], truth.duration_s[k], CONTROL_HZ)
+        else:  # the trial's own shapes at the control rate, the same sample count
+            n_c = int(np.floor(truth.duration_s[k] * CONTROL_HZ + 1e-9))
+            Kt, Lt = K[:n_c], L[:n_c]
         controls.append(invert_laws(laws, Kt, Lt))
         n_ctrl.append(Kt.shape[0])
     n_max = max(n_ctrl)
@@ -136,8 +185,11 @@ def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(
     sim = simulate_batch(trunk, padded, n_max / CONTROL_HZ)
     bar.update()
 
-    per_class = {"B": [], "BE": []}
-    volume_dev, volume_dev_truth = [], []
+    # Scored by the kinematic class, as the paper's Table 1 is (its classes come from the
+    # curvature and elongation thresholds); trials below both thresholds ("none") are
+    # scored apart, not in the class their force programme was meant to produce.
+    per_class = {"B": [], "BE": [], "none": []}
+    volume_dev, volume_dev_truth, per_trial = [], [], []
     for k, c in enumerate(centres):
         n_t = c.shape[0]
         sim_pos = sim.positions_m[k, :n_t]
@@ -149,14 +201,19 @@ def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(
         rest_volume = float(trunk_volume(truth.positions_m[k][0]))
         volume_dev.append(100 * np.mean(np.abs(trunk_volume(sim_pos) - rest_volume)) / rest_volume)
         volume_dev_truth.append(100 * np.mean(np.abs(trunk_volume(truth.positions_m[k]) - rest_volume)) / rest_volume)
-        label = classes[k] if classes[k] in per_class else truth.intended_class[k]
+        label = classes[k]
         per_class[label].append({"k_mae": k_mae, "l_mae": l_mae, "tip_mae": float(tip_err.mean()),
                                  "tip_rmae_pct": 100 * float(tip_err.mean()) / max(path, 1e-9)})
-    # A trial whose kinematics fall below both thresholds ("none") is scored in the class
-    # its force programme was meant to produce, and listed here.
+        per_trial.append({"trial": k, "movement_class": label, "intended_class": truth.intended_class[k],
+                          "duration_s": float(truth.duration_s[k]), "tip_path_m": path,
+                          "tip_mae_m": float(tip_err.mean()),
+                          "tip_rmae_pct": per_class[label][-1]["tip_rmae_pct"],
+                          "volume_pct_mae": float(volume_dev[-1]),
+                          "volume_pct_mae_synthetic_trial": float(volume_dev_truth[-1]),
+                          "tip_progress_deviation": _tip_progress_deviation(c[:, -1][:, [0, 2]])})
     errors: dict = {"n_trials": {c: len(v) for c, v in per_class.items()},
-                    "unclassified_trials_scored_as_intended": {
-                        str(k): truth.intended_class[k] for k, c in classes.items() if c not in per_class}}
+                    "unclassified_trials": {str(k): truth.intended_class[k]
+                                            for k, c in classes.items() if c == "none"}}
     for cls, rows in per_class.items():
         if not rows:
             errors.update({f"curvature_mae_deg_m_{cls}": None, f"length_mae_m_{cls}": None,
@@ -168,6 +225,7 @@ def reproduce(n_trials: int = 12, seed: int = 0, noise_m: float = 0.0, effects=(
         errors[f"tip_rmae_{cls}"] = float(np.mean([r["tip_rmae_pct"] for r in rows]))
     errors["volume_pct_mae"] = float(np.mean(volume_dev))
     errors["volume_pct_mae_synthetic_trials"] = float(np.mean(volume_dev_truth))
+    errors["per_trial"] = per_trial
     all_k = [r["k_mae"] for rows in per_class.values() for r in rows]
     r2_adj_k = laws.metrics["curvature"]["r2_adj"]
     signs = {

@@ -8,7 +8,7 @@ backbone with the paper's thresholds (:func:`trunklab.datagen.elephant.kinematic
 not copied from the intended class, so a trial meant as BE that elongates less than
 0.02 m is labelled what it is.
 
-Force programmes (the nine-number reaching synergy of :mod:`trunklab.datagen.elephant.synergy`,
+Force programmes (the reaching synergy of :mod:`trunklab.datagen.elephant.synergy`,
 drawn at random here by :func:`draw_synergy`). Forces are set as stresses times the rest area of the rods that carry
 them (longitudinal rod area for dF_L and F_mL, radial rod area for F_R), so distal segments
 get proportionally smaller forces. Each trial starts at rest (static equilibrium) under a
@@ -27,6 +27,15 @@ T ~ U(1, 3) s, to a target pattern, then holds:
 This synergy is an assumption of the generator. What is tested downstream is whether the
 estimated forces recover it, and whether the physics makes radial contraction lengthen a
 segment and differential longitudinal force curve it.
+
+Ablation options (keyword arguments of :func:`generate_reaching_trials`; the defaults are
+the trials above). ``progress_profile="linear"`` replaces the minimum-jerk blend and its hold
+by the convex weight of the paper's Eqs. 15-16, b(t_j) = t_j / T for t_j = j / 100 Hz over the
+whole duration, so the force programme progresses as the reproduction's interpolation does.
+``rise_fraction`` (default 0.8) is the fraction of T over which the minimum-jerk blend rises
+(1: no hold). ``bend_scale`` multiplies the drawn bending stress and ``bump_width_scale`` the
+drawn bump width (longer reaches). The random draws themselves, and so every other number of
+a seed's trials, are unchanged by any of these.
 
 Noise: optional i.i.d. Gaussian noise of ``noise_m`` (m, per coordinate) on the recorded
 centres; with ``dorsal_markers=True`` the centres are instead reconstructed by fitting
@@ -55,6 +64,7 @@ BEND_KPA = {"B": (100.0, 300.0), "BE": (130.0, 200.0)}
 RADIAL_KPA = (200.0, 300.0)
 RELAXED_LONGITUDINAL_KPA = (2.0, 10.0)
 RISE_FRACTION = 0.8
+PROGRESS_PROFILES = ("minimum_jerk", "linear")
 
 
 @dataclass(frozen=True)
@@ -68,34 +78,70 @@ class TrialTruth:
     duration_s: list
 
 
-def draw_synergy(rng: np.random.Generator, intended: str) -> Synergy:
+def draw_synergy(rng: np.random.Generator, intended: str, bend_scale: float = 1.0,
+                 bump_width_scale: float = 1.0, rise_fraction: float = RISE_FRACTION) -> Synergy:
     """Random reach numbers of class ``intended`` ("B" or "BE"), drawn from ``rng`` in a
-    fixed order (tone, bump, then the elongation numbers) as the module docstring says."""
+    fixed order (tone, bump, then the elongation numbers) as the module docstring says;
+    the drawn bending stress and bump width are then multiplied by the two scales."""
     if intended not in BEND_KPA:
         raise InputError(f"movement class must be 'B' or 'BE', got {intended!r}")
     tone_ml = rng.uniform(*TONE_LONGITUDINAL_KPA)
     tone_r = rng.uniform(*TONE_RADIAL_KPA)
-    centre, width = rng.uniform(0.3, 0.9), rng.uniform(0.15, 0.4)
-    bend = rng.uniform(*BEND_KPA[intended])
+    centre, width = rng.uniform(0.3, 0.9), bump_width_scale * rng.uniform(0.15, 0.4)
+    bend = bend_scale * rng.uniform(*BEND_KPA[intended])
     if intended == "BE":
         radial, relaxed, floor = rng.uniform(*RADIAL_KPA), rng.uniform(*RELAXED_LONGITUDINAL_KPA), 0.0
     else:
         radial, relaxed, floor = tone_r, RELAXED_LONGITUDINAL_KPA[0], tone_ml
-    return Synergy(tone_ml, tone_r, bend, centre, width, radial, relaxed, floor, RISE_FRACTION)
+    return Synergy(tone_ml, tone_r, bend, centre, width, radial, relaxed, floor, rise_fraction)
 
 
 def reaching_programme(rng: np.random.Generator, trunk: ElephantTrunk, intended: str,
-                       duration_s: float) -> np.ndarray:
+                       duration_s: float, progress_profile: str = "minimum_jerk",
+                       bend_scale: float = 1.0, bump_width_scale: float = 1.0,
+                       rise_fraction: float = RISE_FRACTION) -> np.ndarray:
     """One trial's force programme: control samples (n_ctrl, 9, 3) = (dF_L, F_mL, F_R) at
     CONTROL_HZ, drawn from ``rng`` as described in the module docstring; ``intended`` is
     "B" or "BE"."""
-    return synergy_programme(draw_synergy(rng, intended), trunk, duration_s)
+    synergy = draw_synergy(rng, intended, bend_scale, bump_width_scale, rise_fraction)
+    if progress_profile == "minimum_jerk":
+        return synergy_programme(synergy, trunk, duration_s)
+    if progress_profile == "linear":
+        return linear_programme(synergy, trunk, duration_s)
+    raise InputError(f"progress_profile must be one of {', '.join(PROGRESS_PROFILES)}, got {progress_profile!r}")
+
+
+def linear_programme(synergy: Synergy, trunk: ElephantTrunk, duration_s: float) -> np.ndarray:
+    """The reach of ``synergy`` with blend b(t_j) = t_j / T (Eqs. 15-16's weight) instead of
+    minimum jerk: control samples (n_ctrl, 9, 3), n_ctrl = T * CONTROL_HZ.
+
+    The synergy's start (b = 0) and target (b = 1) rows come from
+    :func:`synergy_programme` itself; dF_L, F_R and the longitudinal target are affine in b
+    there, and F_mL keeps the synergy's floor F_mL >= dF_L / 2 (the ventral rod never pushes)."""
+    n = int(round(duration_s * CONTROL_HZ))
+    # A programme long enough that its last sample is past the rise: the held target.
+    ends = synergy_programme(synergy, trunk, duration_s, n_ctrl=n + int(np.ceil(duration_s * CONTROL_HZ)) + 2)
+    start, target = ends[0], ends[-1]
+    blend = (np.arange(n) / n)[:, None]
+    d_fl = blend * target[:, 0]
+    f_ml = np.maximum(start[:, 1] + blend * (target[:, 1] - start[:, 1]), 0.5 * d_fl)
+    f_r = start[:, 2] + blend * (target[:, 2] - start[:, 2])
+    return np.stack([d_fl, f_ml, f_r], axis=-1)
 
 
 def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, effects=(),
                              trunk: ElephantTrunk | None = None, dorsal_markers: bool = False,
-                             duration_range_s=(1.0, 3.0), progress: bool = False):
+                             duration_range_s=(1.0, 3.0), progress: bool = False,
+                             progress_profile: str = "minimum_jerk", bend_scale: float = 1.0,
+                             bump_width_scale: float = 1.0, rise_fraction: float = RISE_FRACTION):
     """(DataFrame in the elephant schema, TrialTruth); see the module docstring."""
+    if progress_profile not in PROGRESS_PROFILES:
+        raise InputError(f"progress_profile must be one of {', '.join(PROGRESS_PROFILES)}, got {progress_profile!r}")
+    for name, value in (("bend_scale", bend_scale), ("bump_width_scale", bump_width_scale)):
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be > 0, got {value!r}")
+    if not (np.isfinite(rise_fraction) and 0 < rise_fraction <= 1):
+        raise InputError(f"rise_fraction must be in (0, 1], got {rise_fraction!r}")
     if int(n_trials) != n_trials or n_trials < 1:
         raise InputError(f"n_trials must be a positive integer, got {n_trials!r}")
     if not (np.isfinite(noise_m) and noise_m >= 0):
@@ -106,7 +152,9 @@ def generate_reaching_trials(n_trials: int, seed: int, noise_m: float = 0.0, eff
     rng = np.random.default_rng(seed)
     intended = ["B" if k % 3 == 0 else "BE" for k in range(n_trials)]  # 1:2, as in the paper
     durations = [float(np.round(rng.uniform(*duration_range_s), 2)) for _ in range(n_trials)]
-    programmes = [reaching_programme(rng, trunk, c, d) for c, d in zip(intended, durations)]
+    programmes = [reaching_programme(rng, trunk, c, d, progress_profile, bend_scale, bump_width_scale,
+                                     rise_fraction)
+                  for c, d in zip(intended, durations)]
     n_max = max(p.shape[0] for p in programmes)
     padded = np.stack([np.concatenate([p, np.repeat(p[-1:], n_max - p.shape[0], 0)]) for p in programmes])
     traj = simulate_batch(trunk, padded, n_max / CONTROL_HZ, progress=progress)
