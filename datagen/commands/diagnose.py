@@ -44,6 +44,10 @@ def _run(args) -> int:
     from trunklab.datagen.diagnosis.run import diagnose
 
     check_output_dir(args.out)  # before any conversion or fit
+    if args.baseline is not None:
+        from trunklab.datagen.io.preflight import check_text_file
+
+        check_text_file(args.baseline, "--baseline")  # its loader would fail on bytes with a traceback
     measurements = load_measurements_option(args, args.measurements, args.out, model=args.model)
     report = diagnose(args.model, measurements, args.out, add=args.add,
                       progress=not args.no_progress, baseline=args.baseline)

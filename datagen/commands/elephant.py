@@ -39,8 +39,8 @@ def _reproduce(args) -> int:
         raise InputError(f"--noise-m must be in [0, 0.05] m, got {args.noise_m}")
     from trunklab.datagen.effects.base import parse_effect_spec
 
-    if args.seed < 0:
-        raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
+    if not 0 <= args.seed < 2**63:
+        raise InputError(f"--seed: expected an integer in [0, 2**63 - 1], got {args.seed}")
     effect = parse_effect_spec(args.hidden, model="elephant")
     out = Path(args.json)
     if str(out.parent) and not out.parent.exists():

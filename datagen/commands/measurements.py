@@ -51,6 +51,9 @@ def _check(args) -> int:
 def _convert(args) -> int:
     from trunklab.datagen.measurements.lab import convert_lab_file, write_converted
 
+    from trunklab.datagen.atomic_output import check_output_file
+
+    check_output_file(args.out, "--out")  # a read-only or folder target, before the conversion
     converted = convert_lab_file(args.file, args.map_path)
     out = write_converted(converted, args.out)
     for warning in converted.warnings:

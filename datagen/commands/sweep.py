@@ -2,6 +2,8 @@
 
 - ``run DEF.toml --out DIR [--workers N] [--scheduler ADDR] [--resume] [--quiet]``
 - ``show DEF.toml [--json] [--first K]``: the resolved definition; runs no simulation
+- ``seal DIR``: verify a database made by other means (footers, page checksums, rows and
+  content hash against its card) and write its shard ledger, so train/eval accept it
 - ``sensitivity DIR --output NAME [--out-dir D] [--json]``: Sobol' indices, a CSV and a PNG
 
 Formats: docs/sweeps.md (definitions) and docs/data_format.md (databases).
@@ -36,6 +38,10 @@ def register(subparsers) -> None:
     show.add_argument("--first", type=int, default=5, help="how many samples to list")
     add_effects_option(show)
     show.set_defaults(func=_show)
+
+    seal = actions.add_parser("seal", help="verify a database made by other means and write its ledger")
+    seal.add_argument("database", help="database directory (data/part-*.parquet)")
+    seal.set_defaults(func=_seal)
 
     sens = actions.add_parser("sensitivity", help="Sobol' indices of an output (SALib)")
     sens.add_argument("database", help="database directory made by sweep run")
@@ -80,12 +86,19 @@ def describe_definition(path: str, first: int = 5) -> dict:
     from trunklab.sweeps.definition import load_definition
     from trunklab.sweeps.distributions import describe
     from trunklab.sweeps.plan import sample_columns
+    from trunklab.sweeps.samplers import draws_prefix
 
     definition = load_definition(path)
     adapter = get_adapter(definition.model)
     specs = adapter.parameter_specs()
     # Only the samples shown are drawn: the counts follow from the definition, so a huge
-    # n_samples costs nothing here.
+    # n_samples costs nothing here. A large lhs design has no prefix without the whole
+    # design, so none of it is listed (sweeps/samplers.py).
+    note = None
+    if first and not draws_prefix(definition.sampler, definition.n_samples, len(definition.swept)):
+        note = (f"first samples not listed: an lhs design of {definition.n_samples} points is "
+                "one permutation of all of them, drawn by sweep run")
+        first = 0
     columns = sample_columns(definition, adapter, first=first)
     conditions = adapter.conditions(definition)
     n_samples = definition.n_points
@@ -115,7 +128,7 @@ def describe_definition(path: str, first: int = 5) -> dict:
         "task": definition.task, "outputs": definition.outputs, "base": definition.base,
         "columns": {"labels": list(layout.labels), "inputs": list(layout.inputs),
                     "outputs": list(layout.outputs), "series": dict(layout.series)},
-        "first_samples": first_samples,
+        "first_samples": first_samples, "first_samples_note": note,
     })
 
 
@@ -149,6 +162,9 @@ def _show(args) -> int:
     print(f"  conditions: {info['conditions']}")
     print(f"  columns: {len(info['columns']['inputs'])} inputs, outputs {info['columns']['outputs']}, "
           f"series {info['columns']['series']}")
+    if info["first_samples_note"]:
+        print(f"  {info['first_samples_note']}")
+        return 0
     print(f"  first {len(info['first_samples'])} samples:")
     for sample in info["first_samples"]:
         text = ", ".join(f"{k}={_short(v)}" for k, v in sample.items())
@@ -162,6 +178,19 @@ def _short(value):
     if isinstance(value, list):
         return "[" + ", ".join(f"{v:.4g}" for v in value[:3]) + (", ...]" if len(value) > 3 else "]")
     return str(value)
+
+
+def _seal(args) -> int:
+    from trunklab.datagen.io.sealing import check_and_seal
+
+    done = check_and_seal(args.database, flag="sweep seal")
+    card = {"checked": "rows and content_sha256 match stats.json",
+            "rows": "rows match stats.json (it records no content_sha256)",
+            "written": "no stats.json: wrote one from the data"}[done.card]
+    verb = "already sealed, nothing changed" if done.already_sealed else "sealed: wrote ledger.jsonl"
+    print(f"{args.database}: {done.n_shards} shards, {done.n_rows} rows, every page read back; "
+          f"{card}; content_sha256 {done.content_sha256}; {verb}")
+    return 0
 
 
 def _sensitivity(args) -> int:

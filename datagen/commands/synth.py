@@ -26,7 +26,8 @@ def register(subparsers) -> None:
     parser.add_argument("--force", action="store_true",
                         help="overwrite FILE and its truth file where they exist")
     parser.add_argument("--subject", default="P1", help="human: the Table-1 subject (P1 or P2)")
-    parser.add_argument("--trials", type=int, default=8, help="elephant: number of reaching trials")
+    parser.add_argument("--trials", type=int, default=None,
+                        help="elephant: number of reaching trials (default 8)")
     parser.add_argument("--force-levels", default=None, metavar="N,N,...",
                         help="human: peak push of each trial, N (default 60,80,100,120,140)")
     parser.add_argument("--duration-s", type=float, default=None,
@@ -75,9 +76,12 @@ def _run(args) -> int:
 
         if args.subject not in SUBJECTS:
             raise InputError(f"--subject {args.subject!r}: known subjects {', '.join(SUBJECTS)}")
+        if args.trials is not None:
+            raise InputError("--trials is for synth elephant; a human record has one trial per --force-levels")
         options["subject"] = args.subject
         options["protocol"] = _human_protocol(args)
     else:
+        args.trials = 8 if args.trials is None else args.trials
         if not 2 <= args.trials <= 200:
             raise InputError(f"--trials must be between 2 (one is held out) and 200, got {args.trials}")
         options["n_trials"] = args.trials

@@ -46,8 +46,13 @@ def recordings_at(path: Path) -> list[Path]:
 def _view(args) -> int:
     files = recordings_at(args.path)
     if args.summary:
+        import warnings
+
         from trunklab.datagen.viz.readback import summarize_rrd
 
+        # The reader warns about a file without footer before failing on it: the failure
+        # is the one line the user gets.
+        warnings.filterwarnings("ignore", message="RRD file has no footer")
         try:
             for file in files:
                 print(f"{file}:")
@@ -112,7 +117,10 @@ def _send_to_viewer(files: list[Path], address: str) -> int:
             raise InputError(f"{file}: holds no recording")
         entry = entries[0]
         stream = rr.RecordingStream(entry.application_id, recording_id=entry.recording_id, send_properties=False)
-        stream.connect_grpc(url)
+        try:
+            stream.connect_grpc(url)
+        except RuntimeError as exc:  # an address the SDK cannot parse
+            raise InputError(f"--connect {address}: {str(exc).splitlines()[0]}") from None
         rr.send_chunks(reader.stream(), recording=stream)
         try:
             stream.flush(timeout_sec=10.0)

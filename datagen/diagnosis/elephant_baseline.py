@@ -88,7 +88,7 @@ def load_baseline(path: str | Path) -> ElephantBaseline:
         data = json.loads(path.read_text())
     except OSError as exc:
         raise InputError(f"--baseline: cannot read {path}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, UnicodeDecodeError):
         raise InputError(f"--baseline: {path} is not JSON") from None
     if not isinstance(data, dict) or data.get("kind") != KIND or not isinstance(data.get("baseline"), dict):
         raise InputError(f"--baseline: {path} is not a `trunklab calibrate elephant` file (kind {KIND!r})")

@@ -41,9 +41,9 @@ QUANTITIES = (("compliance_mm_per_N", "d0/F", "mm/N"), ("wd_Hz", "f_d", "Hz"), (
 
 def is_summary_table(path: str | Path) -> bool:
     """True when the file has every summary-table column and no time column."""
-    from trunklab.datagen.measurements.tables import read_table
+    from trunklab.datagen.measurements.tables import table_columns
 
-    columns = set(read_table(path).columns)
+    columns = set(table_columns(path))  # the header alone: a large series is read once, by its loader
     return set(HUMAN_TABLE.columns) <= columns and HUMAN_SERIES.time_column not in columns
 
 

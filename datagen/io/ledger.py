@@ -132,8 +132,8 @@ def verify_database(path: str | Path, flag: str = "--db") -> dict[int, dict]:
     entries = read_ledger(root)
     if entries is None:
         raise InputError(f"{flag} {path}: no {LEDGER}, so its shards cannot be verified "
-                         "(rerun the sweep, or seal a hand-made database with "
-                         "trunklab.datagen.io.seal_database)")
+                         "(rerun the sweep, or check and seal a database made by other means "
+                         f"with: trunklab sweep seal {path})")
     by_file = {e["file"]: e for e in entries.values()}
     files = data_files(root)
     for file in files:

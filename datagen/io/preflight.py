@@ -5,7 +5,8 @@ sweep's or a checkpoint's output folder that cannot be written: the checks of
 :func:`trunklab.datagen.atomic_output.check_output_dir`, which every command shares, plus a
 sweep's own (its shard folder, a sibling for a staged folder); a file's output is checked by
 :func:`trunklab.datagen.atomic_output.check_output_file` itself.
-``write_error`` turns an ``OSError`` raised while writing (a full disk above all) into the
+``check_text_file(path, flag)`` refuses an input that is not UTF-8 text (before a reader
+that expects JSON or TOML meets it). ``write_error`` turns an ``OSError`` raised while writing (a full disk above all) into the
 same kind of line.
 """
 
@@ -27,6 +28,16 @@ def check_output_dir(path: str | Path, flag: str = "--out", staged_beside: bool 
         atomic_output.check_writable_folder(atomic_output.nearest_existing(path.absolute().parent), flag, path)
     if (path / "data").exists():  # a sweep's shard folder, where one exists already
         atomic_output.check_writable_folder(path / "data", flag, path)
+
+
+def check_text_file(path: str | Path, flag: str) -> None:
+    """``path``, if it is a readable file, holds UTF-8 text (a missing one is the reader's)."""
+    try:
+        Path(path).read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{flag} {path}: not UTF-8 text (expected a JSON file)") from None
+    except OSError:
+        pass
 
 
 def write_error(flag: str, path, exc: OSError, after: str = "") -> InputError:

@@ -23,7 +23,9 @@ from trunklab.datagen.measurements.tables import (
     check_table,
     check_time_increasing,
     check_uniform_sampling,
+    is_long,
     read_table,
+    steps_bar,
 )
 
 KIND = ELEPHANT_BACKBONE.kind
@@ -49,19 +51,20 @@ class ElephantBackbone:
     warnings: tuple[str, ...] = field(default=())
 
 
-def load_elephant_backbone(path: str | Path) -> ElephantBackbone:
-    """Validated backbone trajectories from a CSV or Parquet file."""
-    return elephant_backbone_from_frame(read_table(path))
+def load_elephant_backbone(path: str | Path, progress: bool = True) -> ElephantBackbone:
+    """Validated backbone trajectories from a CSV or Parquet file (progress: tables.py)."""
+    return elephant_backbone_from_frame(read_table(path, progress), progress)
 
 
-def elephant_backbone_from_frame(frame: pd.DataFrame) -> ElephantBackbone:
+def elephant_backbone_from_frame(frame: pd.DataFrame, progress: bool = False) -> ElephantBackbone:
     frame = check_table(frame, ELEPHANT_BACKBONE)
     sections = frame["section"].to_numpy(float)
     if np.any(sections != np.round(sections)) or sections.min() < 1 or sections.max() > N_BACKBONE_SECTIONS:
         raise InputError(f"{KIND}: section must be an integer 1..{N_BACKBONE_SECTIONS}")
     frame["section"] = sections.astype(int)
     trials = []
-    for trial, rows in frame.groupby("trial", sort=False):
+    groups = frame.groupby("trial", sort=False)
+    for trial, rows in steps_bar(groups, progress and is_long(frame), f"checking {KIND}"):
         classes = rows["movement_class"].astype(str).unique()
         if len(classes) != 1:
             raise InputError(f"{KIND}: movement_class changes within trial {trial}")

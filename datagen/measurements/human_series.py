@@ -26,7 +26,9 @@ from trunklab.datagen.measurements.tables import (
     check_table,
     check_time_increasing,
     check_uniform_sampling,
+    is_long,
     read_table,
+    steps_bar,
 )
 
 KIND = HUMAN_SERIES.kind
@@ -69,16 +71,17 @@ class HumanSeries:
         return sorted({t.subject for t in self.trials})
 
 
-def load_human_series(path: str | Path) -> HumanSeries:
-    """Validated human time series from a CSV or Parquet file."""
-    return human_series_from_frame(read_table(path))
+def load_human_series(path: str | Path, progress: bool = True) -> HumanSeries:
+    """Validated human time series from a CSV or Parquet file (progress: tables.py)."""
+    return human_series_from_frame(read_table(path, progress), progress)
 
 
-def human_series_from_frame(frame: pd.DataFrame) -> HumanSeries:
+def human_series_from_frame(frame: pd.DataFrame, progress: bool = False) -> HumanSeries:
     frame = check_table(frame, HUMAN_SERIES)
     trials: list[HumanTrial] = []
     warnings: list[str] = []
-    for (subject, trial), rows in frame.groupby(["subject", "trial"], sort=False):
+    groups = frame.groupby(["subject", "trial"], sort=False)
+    for (subject, trial), rows in steps_bar(groups, progress and is_long(frame), f"checking {KIND}"):
         label = f"{subject}/{trial}"
         rows = rows.sort_index()
         t = rows["t_s"].to_numpy(float)

@@ -1,7 +1,9 @@
 """Reading a measurement table from CSV or Parquet and checking it against its schema.
 
 ``read_table(path)`` returns a pandas DataFrame (CSV through pyarrow's reader, so a file of
-tens of MB reads in seconds); ``check_table(frame, schema)`` raises an
+tens of MB reads in seconds). A file of more than :data:`LONG_INPUT_BYTES` shows progress on
+each long step on a terminal (``progress``): the bytes read, then :func:`steps_bar` for the
+loaders' per-trial checks. ``check_table(frame, schema)`` raises an
 :class:`~trunklab.datagen.errors.InputError` with one line naming the field for missing columns,
 non-numeric or NaN values, and time that does not increase within a trial. These checks are
 shared by every loader; kind-specific checks (units, sampling) live in the loaders.
@@ -9,6 +11,7 @@ shared by every loader; kind-specific checks (units, sampling) live in the loade
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +19,13 @@ import pandas as pd
 
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.measurements.schemas import TableSchema
+from trunklab.datagen.progress import progress_bar
+
+# Files above this size take a second or more to read and check: they show progress.
+LONG_INPUT_BYTES = 8_000_000
 
 
-def read_table(path: str | Path) -> pd.DataFrame:
+def read_table(path: str | Path, progress: bool = True) -> pd.DataFrame:
     """The table in a ``.csv`` or ``.parquet`` file."""
     path = Path(path)
     if not path.is_file():
@@ -26,7 +33,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
     suffix = path.suffix.lower()
     try:
         if suffix == ".csv":
-            return _read_csv(path)
+            return _read_csv(path, progress and path.stat().st_size > LONG_INPUT_BYTES)
         if suffix in (".parquet", ".pq"):
             return pd.read_parquet(path)
     except (ValueError, OSError, UnicodeDecodeError) as exc:
@@ -34,12 +41,65 @@ def read_table(path: str | Path) -> pd.DataFrame:
     raise InputError(f"measurements: {path.name}: expected a .csv or .parquet file")
 
 
-def _read_csv(path: Path) -> pd.DataFrame:
+class _CountingReader(io.RawIOBase):
+    """A binary file that advances a progress bar by the bytes pyarrow reads from it."""
+
+    def __init__(self, handle, bar) -> None:
+        self._handle, self._bar = handle, bar
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        n = self._handle.readinto(buffer)
+        self._bar.update(n or 0)
+        return n
+
+
+def steps_bar(items, enabled: bool, desc: str):
+    """A bar over a loader's per-trial checks (drawn only on a terminal, see progress.py)."""
+    return progress_bar(items, enabled=enabled, desc=desc, unit="trial", leave=False)
+
+
+def is_long(frame: pd.DataFrame) -> bool:
+    """Whether checking ``frame`` is a long step (about what a LONG_INPUT_BYTES file holds)."""
+    return len(frame) > LONG_INPUT_BYTES // 60
+
+
+def table_columns(path: str | Path) -> list[str]:
+    """The column names of a measurement file, from its header or footer alone (the same
+    refusals as :func:`read_table`)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"measurements: no such file {str(path)!r}")
+    if path.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise InputError(f"measurements: {path.name}: expected a .csv or .parquet file")
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
+
+            return list(pq.read_schema(path).names)
+        from pyarrow import csv
+
+        with csv.open_csv(path, read_options=csv.ReadOptions(block_size=1 << 16)) as reader:
+            return list(reader.schema.names)
+    except (ValueError, OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"measurements: cannot read {path.name}: {exc}".splitlines()[0]) from None
+
+
+def _read_csv(path: Path, progress: bool = False) -> pd.DataFrame:
     # pyarrow's multithreaded reader: a 60 MB file in about a second, where pandas' took tens.
     import pyarrow as pa
     from pyarrow import csv
 
-    table = csv.read_csv(path)
+    if progress:
+        size = path.stat().st_size
+        with open(path, "rb") as handle, progress_bar(
+                total=size, enabled=True, desc=f"reading {path.name} ({size / 1e6:.0f} MB)",
+                unit="B", unit_scale=True, leave=False) as bar:
+            table = csv.read_csv(_CountingReader(handle, bar))
+    else:
+        table = csv.read_csv(path)
     for name, kind in zip(table.schema.names, table.schema.types):
         if pa.types.is_binary(kind) or pa.types.is_large_binary(kind):
             # pyarrow keeps undecodable text as bytes; pandas would show b'...' as a subject name

@@ -46,14 +46,16 @@ def test_a_failed_step_is_reported_its_dependants_skipped_and_exit_nonzero(tmp_p
     tiny_plan(("broken", "a broken step", _broken_step, ()),
               ("after", "needs the broken one", _logging_step, ("broken",)),
               ("independent", "runs anyway", _logging_step, ()))
-    assert pipeline.run_demo(tmp_path, quick=True, progress=False) == 1
-    record = json.loads((tmp_path / "demo.json").read_text())
+    assert pipeline.run_demo(tmp_path / "out", quick=True, progress=False) == 1
+    assert not (tmp_path / "out").exists()  # a failed run is not committed ...
+    failed = tmp_path / "out.failed"  # ... its report is kept beside it
+    record = json.loads((failed / "demo.json").read_text())
     assert [s["status"] for s in record["steps"]] == ["failed", "skipped", "ok"]
     assert "solver diverged" in record["steps"][0]["error"]
     assert record["ok"] is False
-    report = (tmp_path / "report.md").read_text()
+    report = (failed / "report.md").read_text()
     assert "SOME STEPS DID NOT RUN" in report and "RuntimeError: solver diverged" in report
-    assert "/human/signals/force_N" in read_rrd(tmp_path / "demo.rrd")  # files still written
+    assert "/human/signals/force_N" in read_rrd(failed / "demo.rrd")  # files still written
 
 
 def test_unwritable_out_is_exit_2_with_one_line(tmp_path, capsys, tiny_plan):

@@ -140,3 +140,54 @@ def test_a_bad_definition_leaves_an_existing_database_byte_identical(tmp_path, c
         one_line_error(main(["sweep", "run", str(bad), "--out", str(db), "--resume"]),
                        capsys.readouterr().err)
     assert {p: p.read_bytes() for p in sorted(db.rglob("*")) if p.is_file()} == before
+
+
+def _with_sampler(tmp_path, sampler, n, name):
+    return write(tmp_path, [("n_samples = 4\nshard_size = 2",
+                             f'n_samples = {n}\nshard_size = 1000\nsampler = "{sampler}"')], name)
+
+
+# saltelli: a power of two; with 2 swept parameters, 4 * 2**17 = 524 288 points
+@pytest.mark.parametrize("sampler, n", [("saltelli", 2**17), ("lhs", 1_000_000)])
+def test_show_of_lhs_and_saltelli_at_the_limit_is_small_in_memory(tmp_path, sampler, n):
+    import time
+    import tracemalloc
+
+    from trunklab.datagen.commands.sweep import describe_definition
+
+    small = _with_sampler(tmp_path, sampler, 4, "small.toml")
+    large = _with_sampler(tmp_path, sampler, n, "large.toml")
+    describe_definition(str(small))
+    peaks, seconds = [], []
+    for path in (small, large):
+        tracemalloc.start()
+        start = time.perf_counter()
+        info = describe_definition(str(path), first=5)
+        seconds.append(time.perf_counter() - start)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    # the whole design would be n_points x 2 float64 (8 to 16 MB), its strata permutations more
+    assert peaks[1] < peaks[0] + 1_000_000, peaks
+    assert seconds[1] < seconds[0] + 1.0, seconds
+    if sampler == "lhs":
+        assert info["first_samples"] == [] and "lhs design of 1000000 points" in info["first_samples_note"]
+    else:
+        assert len(info["first_samples"]) == 5 and info["first_samples_note"] is None
+
+
+@pytest.mark.parametrize("sampler", ["saltelli", "lhs", "sobol", "random"])
+def test_the_samples_show_lists_are_the_first_rows_the_sweep_runs(tmp_path, sampler):
+    from trunklab.datagen.commands.sweep import describe_definition
+    from trunklab.sweeps.adapters import get_adapter
+    from trunklab.sweeps.definition import load_definition
+    from trunklab.sweeps.plan import sample_columns
+
+    path = _with_sampler(tmp_path, sampler, 64, "mid.toml")
+    shown = describe_definition(str(path), first=9)["first_samples"]
+    definition = load_definition(path)
+    whole = sample_columns(definition, get_adapter(definition.model))  # what sweep run draws
+    assert len(whole["sample_id"]) == (64 * 4 if sampler == "saltelli" else 64)
+    for i, sample in enumerate(shown):
+        for name in ("damping_ratio", "stiffness_scale"):
+            assert sample[name] == float(whole[name][i]), (i, name)
+    assert len(shown) == 9
