@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 
 def register(subparsers) -> None:
@@ -53,6 +54,8 @@ def _elephant(args) -> int:
     tmp = out.with_suffix(out.suffix + ".tmp")
     tmp.write_text(json.dumps(report, indent=2))
     tmp.replace(out)
+    for warning in report["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
     p, fit, held = report["parameters"], report["fit"], report["heldout"]
     print(f"E base {p['youngs_modulus_base_Pa']:.4g} Pa, middle {p['youngs_modulus_middle_Pa']:.4g}, "
           f"tip {p['youngs_modulus_tip_Pa']:.4g}; drag {p['drag_per_s']:.3g} /s; chi^2/dof "

@@ -10,7 +10,7 @@ fitting reaches and the held-out ones.
 What is fitted: log Young's modulus at the arc fractions 0, 0.5 and 1 (log-linear between:
 the global modulus and its profile along the trunk) and log of the mass-proportional drag,
 shared by the fitting reaches (the diagnosis's split: every fourth reach held out), jointly
-with every fitting reach's nine synergy numbers (forces are never measured), by
+with every fitting reach's eleven synergy numbers (forces are never measured), by
 Levenberg-Marquardt on the arrowhead normal equations (the four globals by their Schur
 complement, then each reach's numbers given them), one batch of rod-model runs per
 iteration. The held-out reaches' programmes are then fitted under the calibrated trunk and
@@ -31,8 +31,9 @@ import os
 import numpy as np
 
 from trunklab.datagen.diagnosis.elephant_baseline import ElephantBaseline, baseline_json
-from trunklab.datagen.diagnosis.elephant_fit import ProgrammeFit, fit_programmes, linearise
-from trunklab.datagen.diagnosis.elephant_heldout import grid_start
+from trunklab.datagen.diagnosis.elephant_bounds import calibration_bound_warnings, programme_bound_warnings
+from trunklab.datagen.diagnosis.elephant_fit import ProgrammeFit, linearise
+from trunklab.datagen.diagnosis.elephant_heldout import fit_from_grid
 from trunklab.datagen.diagnosis.elephant_sim import RUNS, parallel_reaches
 from trunklab.datagen.diagnosis.threads import single_thread_blas
 from trunklab.datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER
@@ -120,7 +121,7 @@ def calibrate_elephant(backbone, source: str = "reference", progress: bool = Tru
     workers = workers if workers else min(2, os.cpu_count() or 1)
     with single_thread_blas(), parallel_reaches(workers):
         paper_trunk = paper.trunk()
-        paper_fit = fit_programmes(fit_trials, [paper_trunk] * len(fit_trials), grid_start(fit_trials, paper_trunk))
+        paper_fit = fit_from_grid(fit_trials, [paper_trunk] * len(fit_trials), sigma)
         bar.update(1)
         p, x = _params(paper), paper_fit.numbers.copy()
         p_rss = paper_fit.total_rss
@@ -154,19 +155,19 @@ def calibrate_elephant(backbone, source: str = "reference", progress: bool = Tru
         calibrated = _baseline(p, source)
         cal_trunk = calibrated.trunk()
         nh = len(held_trials)
-        start = np.vstack([grid_start(held_trials, paper_trunk), grid_start(held_trials, cal_trunk)])
-        held = fit_programmes(held_trials * 2, [paper_trunk] * nh + [cal_trunk] * nh, start)
+        held = fit_from_grid(held_trials * 2, [paper_trunk] * nh + [cal_trunk] * nh, sigma)
         bar.update(1)
     bar.close()
     n_numbers = x.size
     from trunklab.datagen.elephant.synergy import SYNERGY_NAMES
 
+    programmes = {t.name: dict(zip(SYNERGY_NAMES, map(float, xk))) for t, xk in zip(fit_trials, x)}
     fit_cal = ProgrammeFit(x, np.array([float(r @ r) for r in res]), res, jac, [None] * len(res))
     figures = {"paper": _figures(fit_trials, paper_fit, sigma, n_numbers),
                "calibrated": _figures(fit_trials, fit_cal, sigma, n_numbers + p.size)}
     held_paper, held_cal = held.subset(list(range(nh))), held.subset(list(range(nh, 2 * nh)))
-    heldout = {"paper": _figures(held_trials, held_paper, sigma, 9 * nh),
-               "calibrated": _figures(held_trials, held_cal, sigma, 9 * nh)}
+    heldout = {"paper": _figures(held_trials, held_paper, sigma, n_numbers * nh),
+               "calibrated": _figures(held_trials, held_cal, sigma, n_numbers * nh)}
     chi2 = max(figures["calibrated"]["chi2_per_dof"], 1.0)
     cov = sigma**2 * chi2 * np.linalg.pinv(S)
     sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
@@ -176,7 +177,8 @@ def calibrate_elephant(backbone, source: str = "reference", progress: bool = Tru
         parameter_sd_log={name: float(v) for name, v in zip(PARAMETERS, sd)},
         fit=figures, heldout=heldout, noise_sd=sigma, iterations=iterations,
         n_simulations=int(RUNS["reaches"] - runs_before),
-        force_programmes={t.name: dict(zip(SYNERGY_NAMES, map(float, xk))) for t, xk in zip(fit_trials, x)},
+        force_programmes=programmes,
+        warnings=calibration_bound_warnings(p, LOWER, UPPER, PARAMETERS) + programme_bound_warnings(programmes),
         mass_scale_note=("not fitted: with the muscle forces unknown, a trunk of mass a m moves exactly "
                          "as one of mass m with modulus E / a and forces F / a, so the backbones fix "
                          "E / m; the modulus carries it"),

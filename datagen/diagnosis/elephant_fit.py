@@ -2,7 +2,7 @@
 
 Contract:
 
-* :func:`fit_programmes` fits the nine synergy numbers (:mod:`trunklab.datagen.elephant.synergy`)
+* :func:`fit_programmes` fits the eleven synergy numbers (:mod:`trunklab.datagen.elephant.synergy`)
   of each trial under a given trunk per trial (Levenberg-Marquardt, bounded), and returns a
   :class:`ProgrammeFit` with residuals and Jacobians *at the returned numbers*.
 * :func:`fit_strengths` fits, for each candidate effect, one strength shared by all trials
@@ -20,7 +20,7 @@ biased the strengths).
 
 Why forward simulation: only the 10 centres are measured, not the 50 nodes, so forces
 cannot be estimated frame by frame without rebuilding the cross-sections (biased by the
-radial contraction of elongating reaches); simulating the whole reach from nine numbers
+radial contraction of elongating reaches); simulating the whole reach from eleven numbers
 compares the model with exactly what was measured.
 """
 
@@ -35,8 +35,16 @@ from trunklab.datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_cent
 from trunklab.datagen.elephant.dynamics import CONTROL_HZ
 from trunklab.datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_UPPER, Synergy, synergy_programme
 
-# Finite-difference step of each number, in its own units (kPa or arc fraction).
-FD_STEP = np.array([1.0, 0.5, 1.0, 0.004, 0.004, 1.0, 0.5, 1.0, 0.004])
+# The radial bump's centre and sharpness (synergy indices). A reach is fitted either with
+# uniform radial contraction (sharpness exactly 0: both held) or localised (both free); the
+# programme fit's start decides which (elephant_heldout.fit_from_grid). Why held: with them
+# free on every reach, a planted anisotropy on our own data (uniform contraction) was
+# refitted at 0.28 for 0.5, the bump's shape standing in for softer radial tissue.
+RADIAL_SHAPE = (9, 10)
+RADIAL_SHARPNESS = 10
+# Finite-difference step of each number, in its own units (kPa, arc fraction, or 1 / arc
+# fraction^2 for the radial sharpness).
+FD_STEP = np.array([1.0, 0.5, 1.0, 0.004, 0.004, 1.0, 0.5, 1.0, 0.004, 0.004, 0.2])
 
 
 @dataclass
@@ -101,7 +109,9 @@ def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
 
     A number whose step leaves the force programme unchanged (the inactive branch of the
     longitudinal target's max, for example) gets an exact zero column without a run: the
-    same programme on the same trunk and step gives the same motion."""
+    same programme on the same trunk and step gives the same motion. So do the radial
+    bump's centre and sharpness of a reach whose radial contraction is uniform (sharpness
+    exactly 0): such a reach stays uniform in every fit (see :data:`RADIAL_SHAPE`)."""
     rows, trunk_rows, steps, owners = [], [], [], []
     flags = np.broadcast_to(np.asarray(numbers_jacobian, dtype=bool), (len(trunks),))
     n_ctrl = int(round(max(trials[k].duration_s for k in range(len(trunks))) * CONTROL_HZ))
@@ -114,6 +124,8 @@ def linearise(trials, trunks, numbers, shifted=None, numbers_jacobian=True):
         owners.append((k, -1, 0.0))
         programme = synergy_programme(Synergy.from_array(x), tr, trials[k].duration_s, n_ctrl) if flags[k] else None
         for j in range(x.size if flags[k] else 0):
+            if j in RADIAL_SHAPE and x[RADIAL_SHARPNESS] == 0.0:
+                continue  # a uniform reach stays uniform: both columns exactly zero
             p = x.copy()
             h = FD_STEP[j] if p[j] + FD_STEP[j] <= SYNERGY_UPPER[j] else -FD_STEP[j]
             p[j] += h

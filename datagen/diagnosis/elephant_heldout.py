@@ -35,34 +35,84 @@ from trunklab.datagen.diagnosis.elephant_sim import MeasuredTrial, simulate_cent
 from trunklab.datagen.elephant.synergy import Synergy
 
 HELDOUT_EVERY = 4  # trials 4, 8, ... are held out on the primary split
-# Start values of the nine numbers, by the measured movement class (mid-range reaches).
+# Start values of the eleven numbers, by the measured movement class (mid-range reaches).
 START = {"B": Synergy(130.0, 20.0, 200.0, 0.6, 0.275, 20.0, 2.0, 130.0, 0.8),
          "BE": Synergy(130.0, 20.0, 165.0, 0.6, 0.275, 250.0, 6.0, 0.0, 0.8)}
 GRID_CENTRES = (0.2, 0.35, 0.5, 0.65, 0.8)
 GRID_WIDTHS = (0.2, 0.32)
+# The radial grid of an elongating reach: bump centres, and sharpnesses (1 / width^2: widths
+# of 0.4 and 0.25 of the trunk).
+GRID_RADIAL_CENTRES = (0.25, 0.5, 0.75)
+GRID_RADIAL_SHARPNESS = (6.25, 16.0)
 
 
-def grid_start(trials: list[MeasuredTrial], trunk) -> np.ndarray:
-    """Class start values with the bending bump placed by a coarse grid (one batch), under
-    one trunk or one trunk per trial."""
+def grid_start(trials: list[MeasuredTrial], trunk, localised: bool = False) -> np.ndarray:
+    """Class start values with the bending bump placed by a coarse grid (one batch), radial
+    contraction uniform, under one trunk or one trunk per trial. ``localised``: for
+    reaches that elongate, the radial contraction is then localised by a second grid
+    around that best bend (one more batch); pure bends stay uniform."""
     trunks = list(trunk) if isinstance(trunk, (list, tuple)) else [trunk] * len(trials)
-    rows, owners = [], []
+    bends = []
     for k, tr in enumerate(trials):
         base = START.get(tr.movement_class, START["BE"]).as_array()
         for c in GRID_CENTRES:
             for w in GRID_WIDTHS:
                 p = base.copy()
                 p[3], p[4] = c, w
-                rows.append(p)
-                owners.append(k)
-    sim = simulate_centres([trunks[k] for k in owners], np.array(rows),
-                           np.array([trials[k].duration_s for k in owners]))
-    best = {}
-    for p, k, c in zip(rows, owners, sim):
+                bends.append((k, p))
+    best = _best_of_grid(trials, trunks, bends, {})
+    if localised:
+        radial = []
+        for k, tr in enumerate(trials):
+            for c in GRID_RADIAL_CENTRES if tr.movement_class != "B" else ():
+                for sharpness in GRID_RADIAL_SHARPNESS:
+                    p = best[k][1].copy()
+                    p[9], p[10] = c, sharpness
+                    radial.append((k, p))
+        elongating = {k for k, _ in radial}
+        best = _best_of_grid(trials, trunks, radial, {k: v for k, v in best.items() if k not in elongating})
+    return np.array([best[k][1] for k in range(len(trials))])
+
+
+# How much better (in units of sigma^2, the chi^2 drop) a localised radial contraction must
+# fit a reach than the uniform one to be kept: the decision's held-out margin, for two
+# numbers more.
+LOCALISE_MARGIN_CHI2 = 25.0
+
+
+def fit_from_grid(trials: list[MeasuredTrial], trunks: list, sigma_m: float) -> ProgrammeFit:
+    """Every trial's programme fitted from its grid start with uniform radial contraction
+    and, for elongating reaches, also from the best localised radial start, side by side
+    in one fit; per trial the localised fit only where it lowers the misfit by more than
+    ``LOCALISE_MARGIN_CHI2`` sigma^2. Why both: a uniform reach stays uniform
+    (elephant_fit.RADIAL_SHAPE), and on peer-simulated reaches that elongate one region
+    the uniform fit stayed at chi^2 6.1 per sample where the localised one reached 1.2."""
+    uniform = grid_start(trials, trunks)
+    elongating = [k for k, t in enumerate(trials) if t.movement_class != "B"]
+    if not elongating:
+        return fit_programmes(trials, trunks, uniform)
+    localised = grid_start([trials[k] for k in elongating], [trunks[k] for k in elongating], localised=True)
+    both = fit_programmes(trials + [trials[k] for k in elongating], list(trunks) + [trunks[k] for k in elongating],
+                          np.vstack([uniform, localised]))
+    pick = list(range(len(trials)))
+    for i, k in enumerate(elongating):
+        if both.rss[len(trials) + i] < both.rss[k] - LOCALISE_MARGIN_CHI2 * sigma_m**2:
+            pick[k] = len(trials) + i
+    return both.subset(pick)
+
+
+def _best_of_grid(trials, trunks, rows, best: dict) -> dict:
+    """Per trial (rss, numbers) of the best of ``best`` and the rows (trial, numbers), all run in one batch."""
+    if not rows:
+        return best
+    sim = simulate_centres([trunks[k] for k, _ in rows], np.array([p for _, p in rows]),
+                           np.array([trials[k].duration_s for k, _ in rows]))
+    best = dict(best)
+    for (k, p), c in zip(rows, sim):
         rss = float(np.sum((trials[k].centres_m - c[: trials[k].t_s.size]) ** 2))
         if k not in best or rss < best[k][0]:
             best[k] = (rss, p)
-    return np.array([best[k][1] for k in range(len(trials))])
+    return best
 
 
 def transferred_start(trials, fit_k, held_k, base_numbers, refit_numbers) -> np.ndarray:

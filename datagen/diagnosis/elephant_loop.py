@@ -13,7 +13,7 @@ The model under test is the paper's rod trunk (seed 001) with its calibrated uni
 apparent modulus, or the baseline a ``trunklab calibrate elephant`` file gives
 (``baseline``: :class:`~trunklab.datagen.diagnosis.elephant_baseline.ElephantBaseline`);
 ``baseline_reference`` in the report says which, and how far it is from these data. Forces are never measured, so each trial's force programme is a nuisance
-fitted to that trial: the nine numbers of the reaching synergy
+fitted to that trial: the eleven numbers of the reaching synergy
 (:mod:`trunklab.datagen.elephant.synergy`), by forward simulation against the measured centres
 (:mod:`trunklab.datagen.diagnosis.elephant_fit`). Steps:
 
@@ -55,10 +55,12 @@ import numpy as np
 from trunklab.datagen.diagnosis.core import CandidateFit, Screen, run_diagnosis
 from trunklab.datagen.diagnosis.decide import estimate_reasons, heldout_information
 from trunklab.datagen.diagnosis.elephant_baseline import ElephantBaseline
+from trunklab.datagen.diagnosis.elephant_bounds import programme_bound_warnings
 from trunklab.datagen.diagnosis.elephant_fit import (EffectProblem, ProgrammeFit, StrengthFit, best_start,
                                                      fit_programmes, fit_strengths, linearise,
                                                      profiled_numbers, strength_information)
-from trunklab.datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossvalidate, grid_start, other_folds,
+from trunklab.datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossvalidate, fit_from_grid, grid_start,
+                                                         other_folds,
                                                          transferred_start)
 from trunklab.datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches
 from trunklab.datagen.diagnosis.metrics import chi2_per_dof, linear_trend, noise_sd_from_differences, relative_rms
@@ -210,7 +212,8 @@ def run_elephant_loop(backbone, add: str | None = None, progress: bool = True,
                     raise InputError(f"trial(s) {', '.join(dropped)}: {UNREACHABLE_REASON}; "
                                      f"{len(trials)} trial(s) left, the diagnosis needs 3") from None
     report["unreachable_trials"] = [{"trial": name, "reason": UNREACHABLE_REASON} for name in dropped]
-    report["warnings"] = [f"trial {name} left out: {UNREACHABLE_REASON}" for name in dropped]
+    report["warnings"] = ([f"trial {name} left out: {UNREACHABLE_REASON}" for name in dropped]
+                          + programme_bound_warnings(report["baseline"].get("force_programmes", {})))
     # One effect at most: the elephant diagnosis is not run step by step (each step would be
     # a whole refit of every reach's programme); the list has the human report's shape.
     missing = report["missing_effect"]
@@ -236,7 +239,7 @@ class ElephantDiagnosis:
     def fit_baseline(self) -> None:
         trials, fit_k, held_k, sigma = self.trials, self.fit_k, self.held_k, self.sigma
         self.runs_before = RUNS["reaches"]
-        self.base = fit_programmes(trials, [self.base_trunk] * len(trials), grid_start(trials, self.base_trunk))
+        self.base = fit_from_grid(trials, [self.base_trunk] * len(trials), sigma)
         unreachable = [trials[k].name for k in range(len(trials)) if not np.isfinite(self.base.rss[k])]
         if unreachable:
             raise UnreachableStart(unreachable)
@@ -319,7 +322,8 @@ class ElephantDiagnosis:
                                 for r in strength_fits])
         start = best_start(held_trials * len(names), trunks,
                            [np.tile(self.base_held.numbers, (len(names), 1)), moved,
-                            grid_start(held_trials * len(names), trunks)])
+                            grid_start(held_trials * len(names), trunks),
+                            grid_start(held_trials * len(names), trunks, localised=True)])
         held_all = fit_programmes(held_trials * (len(names) + 1), [self.base_trunk] * nh + trunks,
                                   np.vstack([self.base_held.numbers, start]))
         self.base_held = held_all.subset(list(range(nh)))
@@ -506,7 +510,7 @@ class ElephantDiagnosis:
 
     def report_keys(self):
         return {"baseline_reference": self.reference_note(),
-                "force_model": "reaching synergy: nine numbers per trial, fitted by forward simulation "
+                "force_model": "reaching synergy: eleven numbers per trial, fitted by forward simulation "
                                "(trunklab.datagen.elephant.synergy)",
                 "n_simulations": int(RUNS["reaches"] - self.runs_before),
                 "crossvalidation": self.crossvalidation}

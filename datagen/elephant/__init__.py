@@ -12,7 +12,7 @@ Public API (documented in docs/elephant.md)::
     interpolate_shapes                               Eqs. 15-16
     generate_reaching_trials, trials_from_frame      synthetic data in the docs/diagnosis.md schema
     reaching_programme                               one trial's smooth force programme
-    Synergy, synergy_programme                       the nine-number reach force model
+    Synergy, synergy_programme                       the eleven-number reach force model
     synthesise_dorsal_markers, reconstruct_centres   dorsal markers and ellipse-fit centres
     estimate_forces, choose_smoothness_weight        cvxpy force estimation (imports cvxpy lazily)
     fit_stereotypical_laws, invert_laws              Eqs. 12-14

@@ -1,4 +1,4 @@
-"""The reaching synergy: a point-to-point force programme described by nine numbers.
+"""The reaching synergy: a point-to-point force programme described by eleven numbers.
 
 Contract: :func:`synergy_programme` maps a :class:`Synergy` (muscle stresses in kPa, shape
 numbers on the arc fraction x = s / length in [0, 1]) and a duration to per-segment control
@@ -14,14 +14,24 @@ b(t) over the first ``rise`` fraction of the duration to the target, then holds:
 
 * bending: dF_L(x) = b(t) * ``bend`` * exp(-(x - ``centre``)^2 / (2 ``width``^2)), a
   Gaussian bump along the trunk, dorsal side only;
-* radial contraction: F_R = ``tone_radial`` + b(t) (``radial`` - ``tone_radial``);
+* radial contraction: F_R = ``tone_radial`` + b(t) (``radial`` - ``tone_radial``) g(x), with
+  g(x) = exp(-``radial_sharpness`` (x - ``radial_centre``)^2 / 2): uniform along the trunk
+  at sharpness 0 (the default, and the synthetic trials' law), localised around
+  ``radial_centre`` otherwise (sharpness = 1 / width^2, so that its effect is of first
+  order at 0 and a fit started uniform can leave it) (a muscular hydrostat elongates where its radial muscles contract, and a reach
+  can elongate one region only);
 * longitudinal: target max(``floor``, dF_L / 2 + ``relaxed``), blended from the tone and
   never below dF_L / 2 (so the ventral rod never pushes).
 
 A pure bend keeps F_R at its tone and the longitudinal muscles at least at their tone
 (``floor`` = ``tone_long``); a bend with elongation contracts the radial muscles while the
 longitudinal ones relax (``floor`` = 0), the muscular-hydrostat antagonism that seed 001
-describes. Nine numbers fix a reach; nothing else about the forces is assumed.
+describes. Eleven numbers fix a reach; nothing else about the forces is assumed.
+
+Why the localisation: trunks that elongate only part of their length (the peer-simulated
+reaches of ``tests/foreign/elephant_truth.py``, an active strain in a bump) were fitted
+with uniform radial contraction at chi^2 7-17 per sample against 1.3-2.8 for their pure
+bends, and that misfit hid a planted stiffness gradient.
 """
 
 from __future__ import annotations
@@ -50,6 +60,8 @@ class Synergy:
     relaxed_kPa: float
     floor_kPa: float
     rise: float = 0.8
+    radial_centre: float = 0.5
+    radial_sharpness: float = 0.0  # 1 / width^2 of the radial bump on the arc fraction; 0 = uniform
 
     def as_array(self) -> np.ndarray:
         return np.array(astuple(self), dtype=float)
@@ -61,8 +73,8 @@ class Synergy:
 
 SYNERGY_NAMES = tuple(f.name for f in fields(Synergy))
 # Physical bounds of each number (stresses >= 0; the bump inside a trunk-scaled window).
-SYNERGY_LOWER = np.array([0.0, 0.0, 0.0, -0.2, 0.05, 0.0, 0.0, 0.0, 0.2])
-SYNERGY_UPPER = np.array([500.0, 500.0, 800.0, 1.2, 1.0, 800.0, 500.0, 500.0, 1.0])
+SYNERGY_LOWER = np.array([0.0, 0.0, 0.0, -0.2, 0.05, 0.0, 0.0, 0.0, 0.2, -0.2, 0.0])
+SYNERGY_UPPER = np.array([500.0, 500.0, 800.0, 1.2, 1.0, 800.0, 500.0, 500.0, 1.0, 1.2, 100.0])
 
 
 def muscle_areas_m2(trunk: ElephantTrunk) -> tuple[np.ndarray, np.ndarray]:
@@ -85,10 +97,11 @@ def synergy_programme(synergy: Synergy, trunk: ElephantTrunk, duration_s: float,
     bend = s.bend_kPa * KPA * a_long * np.exp(-0.5 * ((arc - s.centre) / s.width) ** 2)
     tone_ml, tone_r = s.tone_long_kPa * KPA * a_long, s.tone_radial_kPa * KPA * a_rad
     radial = s.radial_kPa * KPA * a_rad
+    localised = np.exp(-0.5 * s.radial_sharpness * (arc - s.radial_centre) ** 2)  # exactly 1 at 0
     longitudinal = np.maximum(s.floor_kPa * KPA * a_long, 0.5 * bend + s.relaxed_kPa * KPA * a_long)
     n = int(round(duration_s * CONTROL_HZ)) if n_ctrl is None else int(n_ctrl)
     blend = minimum_jerk(np.arange(n) / (s.rise * duration_s * CONTROL_HZ))[:, None]
     d_fl = blend * bend
-    f_r = tone_r + blend * (radial - tone_r)
+    f_r = tone_r + blend * (radial - tone_r) * localised
     f_ml = np.maximum(tone_ml + blend * (longitudinal - tone_ml), 0.5 * d_fl)
     return np.stack([d_fl, f_ml, f_r], axis=-1)

@@ -43,7 +43,10 @@ def test_numbers_that_leave_the_programme_unchanged_get_zero_columns_without_run
     _, residual, jac, _ = linearise([trial], [trunk], x[None])
     relaxed = 6
     assert np.all(jac[0][:, relaxed] == 0.0)
-    assert elephant_sim.RUNS["reaches"] - before == 1 + (x.size - 1)  # the point and 8 differences
+    # The point and 8 differences: the relaxed stress and the uniform radial contraction's
+    # two shape numbers need none.
+    assert np.all(jac[0][:, [9, 10]] == 0.0)
+    assert elephant_sim.RUNS["reaches"] - before == 1 + (x.size - 3)
     assert np.allclose(residual[0], 0.0, atol=1e-12)
     for j in (2, 3):  # bend and centre: plain differences of two runs
         p = x.copy()

@@ -46,3 +46,18 @@ def test_generator_draws_are_the_synergy_it_documents():
                                       synergy_programme(s, TRUNK, 1.5))
         assert (s.floor_kPa == s.tone_long_kPa) == (cls == "B")
     assert Synergy.from_array(s.as_array()) == s
+
+
+def test_radial_contraction_is_uniform_by_default_and_a_gaussian_bump_when_localised():
+    a_long, a_rad = muscle_areas_m2(TRUNK)
+    arc = (np.arange(9) + 0.5) / 9
+    uniform = Synergy(130, 20, 165, 0.6, 0.275, 250, 6, 0, 0.8)
+    held = synergy_programme(uniform, TRUNK, 1.0)[-1, :, 2]
+    np.testing.assert_array_equal(held, 250 * KPA * a_rad)  # exactly: sharpness 0 multiplies by 1
+    localised = Synergy(130, 20, 165, 0.6, 0.275, 250, 6, 0, 0.8, radial_centre=0.3, radial_sharpness=16.0)
+    prog = synergy_programme(localised, TRUNK, 1.0)
+    bump = np.exp(-0.5 * 16.0 * (arc - 0.3) ** 2)
+    np.testing.assert_allclose(prog[-1, :, 2], (20 + (250 - 20) * bump) * KPA * a_rad)
+    np.testing.assert_allclose(prog[0, :, 2], 20 * KPA * a_rad)  # the tone at the start, everywhere
+    # The bending and longitudinal channels do not depend on where the radial muscles act.
+    np.testing.assert_array_equal(prog[:, :, :2], synergy_programme(uniform, TRUNK, 1.0)[:, :, :2])

@@ -25,7 +25,8 @@ of its start (ours solves it inside the call, which is timed).
 
 Accuracy: section 5 (mid-trunk, 0.82 m from the base) and tip positions of both models on a
 static case (the full moment held; PyElastica settled with an extra drag) and over the
-reach. They are different models: a pin-jointed truss whose segments have the bending,
+reach; and, to say which model the static gap comes from, both without gravity against the
+continuum's closed form (:func:`closed_form_bend_m`, kappa = M / (E I)). They are different models: a pin-jointed truss whose segments have the bending,
 shear and axial stiffness of the continuum cylinder they stand for, against a Cosserat
 rod with the same E I, G A, E A of its own cross-sections; the truss's segment stiffness
 is uniform per segment and its diagonals and core add their own compliance, so the two
@@ -70,7 +71,7 @@ def pyelastica_dt() -> float:
 class _PyElasticaTrunk:
     """One PyElastica simulation of the trunk: built, settled, then stepped by frames."""
 
-    def __init__(self, static: bool):
+    def __init__(self, static: bool, gravity_m_s2: float = GRAVITY_M_S2):
         import elastica as ea
 
         class Collection(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):
@@ -104,7 +105,7 @@ class _PyElasticaTrunk:
         sim = Collection()
         sim.append(rod)
         sim.constrain(rod).using(ea.OneEndFixedBC, constrained_position_idx=(0,), constrained_director_idx=(0,))
-        sim.add_forcing_to(rod).using(ea.GravityForces, acc_gravity=np.array([0.0, 0.0, -GRAVITY_M_S2]))
+        sim.add_forcing_to(rod).using(ea.GravityForces, acc_gravity=np.array([0.0, 0.0, -gravity_m_s2]))
         sim.add_forcing_to(rod).using(Muscles)
         sim.dampen(rod).using(ea.AnalyticalLinearDamper, uniform_damping_constant=DRAG_PER_S, time_step=self.dt)
         sim.finalize()
@@ -136,6 +137,23 @@ def _our_tensions(trunk, levels: np.ndarray) -> np.ndarray:
         arm = 0.5 * (r[seg] + r[seg + 1])
         out[:, rods] = sign * levels[:, None] * moments[seg] / (2.0 * arm)
     return out
+
+
+def closed_form_bend_m(n: int = 4000) -> np.ndarray:
+    """The 10 section centres (10, 3) of the trunk without gravity under the held muscle
+    moments, from the continuum's own law: an internal couple M on an inextensible,
+    unshearable rod gives the curvature kappa = M / (E I), I = pi r^4 / 4, so the
+    centreline is the integral of the angle theta(s) = int kappa ds (exact, no small-angle
+    approximation; midpoint rule on ``n`` steps)."""
+    ds = LENGTH_M / n
+    x = (np.arange(n) + 0.5) / n
+    r = BASE_RADIUS_M + (TIP_RADIUS_M - BASE_RADIUS_M) * x
+    moment = _segment_moments_Nm()[np.minimum((x * N_SEGMENTS).astype(int), N_SEGMENTS - 1)]
+    theta = np.cumsum(moment / (YOUNGS_MODULUS_PA * math.pi * r**4 / 4.0)) * ds
+    px = np.concatenate([[0.0], np.cumsum(np.sin(theta)) * ds])
+    pz = np.concatenate([[0.0], -np.cumsum(np.cos(theta)) * ds])
+    idx = np.round(np.linspace(0, n, N_SEGMENTS + 1)).astype(int)
+    return np.stack([px[idx], np.zeros(idx.size), pz[idx]], axis=-1)
 
 
 def _gaps(ours: np.ndarray, theirs: np.ndarray) -> dict:
@@ -190,6 +208,12 @@ def rod_vs_pyelastica(quick: bool = True) -> dict:
     static_theirs = static_peer.run_frames(int(round(3.0 * FRAME_HZ)))[-1:]  # settled under the extra drag
     static_ours = simulate_batch(trunk, None, 0.01, rod_tensions_N=held, record_velocities=False)
     ours_reach = ours.positions_m[0, :, ::5]
+    # Which model the static gap comes from: both without gravity against the closed form.
+    exact = closed_form_bend_m()[None]
+    weightless = ElephantTrunk(gravity_m_s2=0.0)
+    ours_weightless = simulate_batch(weightless, None, 0.01, rod_tensions_N=_our_tensions(weightless, np.ones(1))[None],
+                                     record_velocities=False).positions_m[0, :1, ::5]
+    theirs_weightless = _PyElasticaTrunk(static=True, gravity_m_s2=0.0).run_frames(int(round(3.0 * FRAME_HZ)))[-1:]
     return {
         "speedup": t_peer / t_big,
         "speedup_single_trajectory": t_peer / t_one,
@@ -209,7 +233,11 @@ def rod_vs_pyelastica(quick: bool = True) -> dict:
         "batch_size": BATCH,
         "n_elements_pyelastica": N_ELEMENTS,
         "accuracy": {"static": _gaps(static_ours.positions_m[0, :1, ::5], static_theirs),
-                     "reach": _gaps(ours_reach, theirs[: ours_reach.shape[0]])},
+                     "reach": _gaps(ours_reach, theirs[: ours_reach.shape[0]]),
+                     "no_gravity_ours_vs_closed_form": _gaps(ours_weightless, exact),
+                     "no_gravity_pyelastica_vs_closed_form": _gaps(theirs_weightless, exact)},
         "accuracy_note": ("section 5 (mid-trunk) and tip of a pin-jointed truss against a Cosserat rod "
-                          "under the same muscle moments; they differ as models, not as integrators"),
+                          "under the same muscle moments; they differ as models, not as integrators. "
+                          "Without gravity both are compared with the closed form kappa = M / (E I): "
+                          "the one further from it carries the static gap"),
     }
