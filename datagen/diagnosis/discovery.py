@@ -2,9 +2,13 @@
 
 Contract: :func:`discover(adapter, base_x) <discover>` takes a
 :class:`~trunklab.datagen.diagnosis.human_model.HumanDiagnosisModel` and its full base vector
-and returns None, or the few terms of :func:`library` whose forces explain what the model
+and returns None, or the few terms of :func:`library`
+(:mod:`trunklab.datagen.diagnosis.discovery_terms`) whose forces explain what the model
 still misfits on the held-out force levels, each with its coefficient in physical units, 95 %
-interval and time constant. :func:`write_discovered_effect` writes them as a plug-in effect.
+interval and time constant or shape displacement. :func:`write_discovered_effect` writes them
+as a plug-in effect. The human loop runs it on the last model of the stepwise search, the
+accepted effects in it: on the foreign contact stop, which strain_stiffening passes with 76
+chi^2 per held-out value left, the stop is then proposed (docs/foreign_data.md).
 
 The linearisation: every force here resists motion at T8, so the trunk's displacement is
 H * (F - f), H the model's linear T8 receptance, and a model lacking f leaves the residual
@@ -12,106 +16,55 @@ r = y_meas - H * F ~ -H * f. A term phi_j, evaluated on the model's smooth motio
 the noisy data), gives the column c_j = -H * phi_j(u, v), filtered by the model's own exact
 linear recursion, and r ~ J dx + sum_j theta_j c_j is linear in theta, with the baseline's
 parameters free beside it (J their Jacobian: the baseline was fitted without the term and has
-absorbed part of it). A support's fit is iterated: the terms are re-evaluated on the motion
-that fit predicts, to the fixed point u = H * (F - f(u)), and H and J are re-linearised where
-the fit moved the baseline (Gauss-Newton, steps halved until they behave linearly). Terms enter
-greedily (orthogonal matching pursuit on standardised columns, fitting levels only); the
-held-out levels decide which are kept (:func:`_pursuit`).
+absorbed part of it). A support's fit is iterated: the terms (a hysteresis's state too) are
+re-evaluated on the motion that fit predicts, to the fixed point u = H * (F - f(u)), the
+step shortened where the passes oscillate (a stop stiffer than the trunk), and H and J are
+re-linearised where the fit moved the baseline (Gauss-Newton, steps halved until they behave
+linearly). Terms enter greedily (orthogonal matching pursuit on standardised columns,
+fitting levels only); the held-out levels decide which are kept (:func:`_pursuit`).
 
 Limits:
 
 - H is the linear baseline's: where effects were accepted, the residual is against the full
-  model, but their tangent stiffness and damping are left out of H.
-- Dry friction (a force that sticks) is beyond the iteration: a model that never sticks is a
-  poor point to linearise at, and another term may be proposed in its place.
+  model, but their tangent stiffness and damping are left out of H. A term that replaces an
+  accepted effect is then proposed beside a partial negative of it, its coefficient biased:
+  the contact stop (3 k = 20.5 kN/m beyond 12 mm) after strain_stiffening comes back as
+  (u - 12 mm)_+ at 6.7 kN/m with a negative u^3, explaining 0.66 of the held-out excess;
+  against the linear baseline alone the same library finds 16.4 kN/m at 11.8 mm (the
+  short-record test).
+- Dry friction that sticks is beyond the iteration: a model that never sticks is a poor
+  point to linearise at, and another term may be proposed in its place. A presliding loop
+  (Dahl's) is within it: its state is carried along the model's motion.
+- Hysteresis is Dahl's loop alone (exponential approach to +-z_c, z_c on a grid of
+  fractions of the motion's peak); neighbouring z_c combine, sometimes with a negative one,
+  to shape other loops, so read the sliding forces' sum, not each term. A stop is one-sided
+  forward only (the push's direction), with gaps on a grid of fractions of the peak.
 - A flexible linear baseline (an approximation with a relaxation or reflex element, spare
   modes) absorbs linear memory, which is then not proposed, or proposed weakened; against the
   FE trunk, whose own linear misfit is large, linear terms are proposed for that misfit.
 - Intervals are Wald intervals from the noise alone (sigma^2 (C^T C)^-1, the baseline's
   parameters included): a misfit the library cannot express is not in them.
-- Hysteresis (a rate-independent loop with internal state) is not in the library.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable, NamedTuple
 
 import numpy as np
 
 from trunklab.datagen.diagnosis.decide import EXCESS_FRACTION, MIN_HELDOUT_CHI2_DROP, Z95
+from trunklab.datagen.diagnosis.discovery_terms import library
 from trunklab.datagen.diagnosis.human_batch import simulate_rows
 from trunklab.datagen.diagnosis.metrics import relative_rms
 
-FRICTION_V_EPS_M_PER_S = 0.005  # the library's Coulomb regularisation (coulomb_friction)
-RELAXATION_TIME_CONSTANTS_S = (0.05, 0.1, 0.2, 0.5, 1.0)
-FEEDBACK_LATENCIES_S = (0.02, 0.04, 0.06, 0.08, 0.12)
 MAX_TERMS = 4  # a longer sum is no diagnosis
-FIXED_POINT_PASSES = 8  # at most (3-5 on the foreign cases), until the fit moves < CONVERGED
+FIXED_POINT_PASSES = 16  # at most (3-5 on most foreign cases), until the fit moves < CONVERGED
+MIN_RELAXATION = 1.0 / 16  # the shortest step of a fixed-point pass that oscillates
 CONVERGED = 1e-4
 RELINEARISATIONS, HALVINGS = 3, 4
 LINEARITY = 0.2  # a step is trusted while the prediction moves within 20 % of J's first order
 RCOND = 1e-6  # on standardised columns: no step along a direction the data barely see
 DEPENDENT = 1e-6  # a column this close (relative norm) to the chosen ones' span adds nothing
-
-
-def _lowpass(u: np.ndarray, tau: float, dt: float) -> np.ndarray:
-    """z with dz/dt = (u - z) / tau from rest (trapezoidal rule: tau need not be >> dt)."""
-    from scipy.signal import lfilter
-
-    a, b = (2.0 * tau - dt) / (2.0 * tau + dt), dt / (2.0 * tau + dt)
-    return lfilter([b, b], [1.0, -a], u)
-
-
-def _delayed(u: np.ndarray, shift: int) -> np.ndarray:
-    # The trunk is at rest before the record starts (the push comes after an onset).
-    return np.concatenate([np.zeros(min(shift, u.size)), u[: max(u.size - shift, 0)]])
-
-
-class Term(NamedTuple):
-    """One library force phi(u, v) at T8 (N per unit of coefficient, positive resists motion)."""
-
-    name: str
-    kinds: tuple[str, str]  # the kind where the coefficient is positive, where negative
-    units: str  # the coefficient's
-    time_constant_s: float | None
-    phi: Callable[[np.ndarray, np.ndarray, float], np.ndarray]  # (u m, v m/s, dt s) -> force
-    code: str | None = None  # the memoryless force in Python (u, v), for the effect file
-
-
-def library(dt_s: float) -> list[Term]:
-    """The candidate terms. Memories are in metres, so their coefficients are stiffnesses:
-    ``relax_v(tau)`` = int exp(-(t-s)/tau) v(s) ds = u - z, the stretch of a Maxwell element's
-    spring (coefficient its stiffness k_M, its dashpot k_M tau); ``relax_u(tau)`` = z, the
-    displacement low-passed at tau (a stiffness that acts late); ``u(t-d)``, the displacement
-    fed back after a latency d (a reflex's gain). With u free, relax_u = u - relax_v."""
-    def one(kind):
-        return (kind, kind)
-
-    def dissipative(kind):
-        # A force along v that feeds energy in (a negative coefficient) is no damping or
-        # friction: the misfit of something else, named "other".
-        return (kind, "other")
-
-    terms = [
-        Term("u", one("other"), "N/m", None, lambda u, v, dt: u, "u"),
-        Term("v", dissipative("viscous"), "N s/m", None, lambda u, v, dt: v, "v"),
-        Term("u^3", ("stiffening", "softening"), "N/m^3", None, lambda u, v, dt: u**3, "u**3"),
-        Term("v|v|", dissipative("quadratic_damping"), "N s^2/m^2", None, lambda u, v, dt: v * np.abs(v),
-             "v * np.abs(v)"),
-        Term("tanh(v/5 mm/s)", dissipative("dry_friction"), "N", None,
-             lambda u, v, dt: np.tanh(v / FRICTION_V_EPS_M_PER_S), f"np.tanh(v / {FRICTION_V_EPS_M_PER_S!r})"),
-    ]
-    for tau in RELAXATION_TIME_CONSTANTS_S:
-        terms.append(Term(f"relax_v({tau:g} s)", one("relaxation"), "N/m", tau,
-                          lambda u, v, dt, tau=tau: u - _lowpass(u, tau, dt)))
-        terms.append(Term(f"relax_u({tau:g} s)", one("relaxation"), "N/m", tau,
-                          lambda u, v, dt, tau=tau: _lowpass(u, tau, dt)))
-    for latency in FEEDBACK_LATENCIES_S:
-        shift = max(1, int(round(latency / dt_s)))
-        terms.append(Term(f"u(t-{1e3 * shift * dt_s:g} ms)", one("delayed_feedback"), "N/m",
-                          shift * dt_s, lambda u, v, dt, shift=shift: _delayed(u, shift)))
-    return terms
 
 
 class _Linearised:
@@ -153,8 +106,10 @@ class _Problem:
     norms on the fitting values at the baseline), so that coefficients stay comparable."""
 
     def __init__(self, adapter, base_x, residual_fit):
-        self.adapter, self.terms = adapter, library(adapter.dt_s)
+        self.adapter = adapter
         self.base = _Linearised(adapter, base_x)
+        # Stops and loops are sized by the motion they would shape: the model's own peak.
+        self.terms = library(adapter.dt_s, float(np.max(self.base.predicted)))
         fit_units, held_units = adapter.split()
         self.fit, self.held = (np.concatenate([np.arange(*self.base.spans[i]) for i in units])
                                for units in (fit_units, held_units))
@@ -172,8 +127,9 @@ class _Problem:
     def fixed_point(self, support, lin, motion):
         """Fit the support, its terms re-evaluated on the motion that fit predicts, to the
         fixed point u = u_lin + J dx - H * f(u) (f on the baseline's motion alone biases a
-        strong term); (fitting RSS, (lin, coef, design, motion)), or (inf, None) if it diverged."""
-        r, state = self.data - lin.predicted, None
+        strong term); (fitting RSS, (lin, coef, design, motion)) of the last pass, or
+        (inf, None) if none was finite."""
+        r, state, omega, last_change = self.data - lin.predicted, None, 1.0, np.inf
         for _ in range(FIXED_POINT_PASSES):
             columns = lin.columns([self.terms[j] for j in support], motion) / self.scale[support]
             design = np.hstack([lin.jacobian / self.scale_x, columns])
@@ -181,10 +137,18 @@ class _Problem:
             fitted = lin.predicted + design @ coef
             if not np.all(np.isfinite(fitted)):
                 break  # diverged: keep the last finite fit
-            state, previous, motion = (lin, coef, design, motion), motion, lin.motion(fitted)
-            change = np.linalg.norm(fitted - np.concatenate([u for u, _ in previous]))
+            state = (lin, coef, design, motion)
+            u_prev = np.concatenate([u for u, _ in motion])
+            change = np.linalg.norm(fitted - u_prev)
             if change <= CONVERGED * np.linalg.norm(fitted):
                 break
+            # A strong stiffening or a stiff presliding loop feeds back through H with a gain
+            # above 1 (the stop's stiffness over the trunk's), and the plain iteration
+            # oscillates: where a pass moves more than the last, take a shorter step.
+            if change > last_change:
+                omega = max(0.5 * omega, MIN_RELAXATION)
+            last_change = change
+            motion = lin.motion(u_prev + omega * (fitted - u_prev))
         if state is None:
             return np.inf, None
         rest = (r - state[2] @ state[1])[self.fit]
@@ -272,7 +236,14 @@ def discover(adapter, base_x, residual_fit=None) -> dict | None:
     accepted effects' strengths). ``residual_fit``: measured - predicted at ``base_x`` on the
     fitting levels (as ``adapter.data(fit_units)``) if the caller has it; it stands for the
     fitting data. Errors are relative RMS on the held-out levels (before: the model as given;
-    after: with the terms, the baseline's parameters refitted with them)."""
+    after: with the terms, the baseline's parameters refitted with them). Each term also says
+    the RMS displacement its force accounts for on the held-out levels
+    (``heldout_displacement_rms_m``), what the held-out chi^2 rises by without it, the others
+    refitted (``heldout_chi2_cost``), its shape displacement (a stop's gap, a loop's z_c) and
+    its memoryless code (null for memory, delay and state). ``dominant_kind`` is the kind of
+    the term that costs most to drop: not the largest displacement, since a term that
+    partly cancels an accepted effect (a negative u^3 beside a stop, after strain_stiffening)
+    or a neighbouring loop can be large and still be needed less."""
     problem = _Problem(adapter, np.asarray(base_x, dtype=float), residual_fit)
     sigma2 = adapter.sigma**2
     support, (lin, coef, design, _) = _pursuit(problem, sigma2)
@@ -285,18 +256,36 @@ def discover(adapter, base_x, residual_fit=None) -> dict | None:
     noise, data = r_held.size * sigma2, problem.data[problem.held]
     excess = float(r_held @ r_held) - noise
     terms = []
-    for j, c, s in zip(support, coef[q:] / scale, sd):
+    size = np.sqrt(np.mean((design[problem.held][:, q:] * coef[q:]) ** 2, axis=0))
+    cost = _drop_one_costs(problem, lin, design, float(after @ after), sigma2)
+    for j, c, s, rms, k in zip(support, coef[q:] / scale, sd, size, cost):
         term = problem.terms[j]
         terms.append({"term": term.name, "kind": term.kinds[0] if c >= 0 else term.kinds[1],
                       "coefficient": float(c), "units": term.units,
                       "ci95": [float(c - Z95 * s), float(c + Z95 * s)],
-                      "time_constant_s": None if term.time_constant_s is None else float(term.time_constant_s)})
+                      "time_constant_s": None if term.time_constant_s is None else float(term.time_constant_s),
+                      "displacement_m": term.displacement_m, "code": term.code,
+                      "heldout_displacement_rms_m": float(rms), "heldout_chi2_cost": k})
     explained = float(1.0 - (after @ after - noise) / excess) if excess > 0 else 0.0
     if explained < EXCESS_FRACTION:
         return None  # the held-out rule of the candidates: at least half of the misfit beyond noise
-    return {"terms": terms, "heldout_error": relative_rms(after, data),
+    dominant = max(terms, key=lambda t: t["heldout_chi2_cost"])
+    return {"terms": terms, "dominant_kind": dominant["kind"], "heldout_error": relative_rms(after, data),
             "heldout_error_before": relative_rms(r_held, data),
             "heldout_excess_explained": explained, "effect_file": None}
+
+
+def _drop_one_costs(problem, lin, design, rss_held, sigma2) -> list[float]:
+    """Per chosen term: the held-out chi^2 rise when it is left out and the rest (the baseline's
+    parameters and the other terms, at the same motion) refitted on the fitting levels."""
+    r, q = problem.data - lin.predicted, lin.x.size
+    out = []
+    for k in range(design.shape[1] - q):
+        keep = np.delete(np.arange(design.shape[1]), q + k)
+        coef = np.linalg.lstsq(design[problem.fit][:, keep], r[problem.fit], rcond=RCOND)[0]
+        rest = (r - design[:, keep] @ coef)[problem.held]
+        out.append(float((rest @ rest - rss_held) / sigma2))
+    return out
 
 
 _EFFECT_FILE = '''"""A discovered human-trunk effect, written by trunklab.datagen.diagnosis.discovery.
@@ -306,7 +295,9 @@ resisting forward motion; u in m, v in m/s), the sum of:
 
 {memoryless}
 
-Not expressible as a memoryless force (left out of ``force``: they need a state or a delay):
+Not expressible as a memoryless force, and so left out of ``force``: a relaxation needs its
+memory, a feedback its delay, and a hysteresis its internal state z (dz = du (1 - sign(du)
+z / z_c)), none of which a plug-in force of (u, v) alone can carry:
 
 {memory}
 
@@ -338,6 +329,8 @@ class DiscoveredEffect(HumanEffect):
 
 def _line(term: dict) -> str:
     tau = "" if term["time_constant_s"] is None else f", time constant {term['time_constant_s']:g} s"
+    if term["term"].startswith("dahl") and term.get("displacement_m"):  # coefficient * z_c
+        tau += f", sliding force {term['coefficient'] * term['displacement_m']:.4g} N"
     return (f"- {term['coefficient']!r} {term['units']} * {term['term']} ({term['kind']}; "
             f"95 % CI [{term['ci95'][0]:.4g}, {term['ci95'][1]:.4g}]{tau})")
 
@@ -347,7 +340,9 @@ def write_discovered_effect(discovered: dict, path) -> Path:
     ``discovered_effect``; sets ``discovered["effect_file"]`` to its file name. One process can
     load one such file: a second one's class would take the same effect name."""
     path = Path(path)
+    # A term carries its code (null for memory, delay and state); older dicts may lack it.
     codes = {t.name: t.code for t in library(1e-3)}  # names of memory terms vary with dt: none has code
+    codes.update({t["term"]: t.get("code") for t in discovered["terms"] if "code" in t})
     memoryless = [t for t in discovered["terms"] if codes.get(t["term"])]
     memory = [t for t in discovered["terms"] if not codes.get(t["term"])]
     expression = " + ".join(f"{t['coefficient']!r} * {codes[t['term']]}" for t in memoryless) or "0.0 * u"

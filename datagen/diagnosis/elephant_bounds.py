@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from trunklab.datagen.diagnosis.metrics import bound_side
 from trunklab.datagen.elephant.synergy import SYNERGY_LOWER, SYNERGY_NAMES, SYNERGY_UPPER
 
 # Per number: (the lower bound counts, the upper bound counts).
@@ -28,16 +29,14 @@ _TOL = 1e-6
 
 def programme_bound_warnings(programmes: dict) -> list[str]:
     out = []
-    span = SYNERGY_UPPER - SYNERGY_LOWER
     for name, numbers in programmes.items():
         for j, key in enumerate(SYNERGY_NAMES):
             low, high = _COUNTED.get(key, (True, True))
             value = numbers.get(key)
             if value is None:
                 continue
-            side = ("lower" if low and value <= SYNERGY_LOWER[j] + _TOL * span[j] else
-                    "upper" if high and value >= SYNERGY_UPPER[j] - _TOL * span[j] else None)
-            if side:
+            side = bound_side(value, SYNERGY_LOWER[j], SYNERGY_UPPER[j], _TOL)
+            if side and (low if side == "lower" else high):
                 out.append(f"trial {name}: force programme {key} = {value:.4g} sits at the {side} bound of "
                            f"its range [{SYNERGY_LOWER[j]:g}, {SYNERGY_UPPER[j]:g}]; the backbone may be in "
                            "wrong units or not a trunk")
@@ -47,9 +46,8 @@ def programme_bound_warnings(programmes: dict) -> list[str]:
 def calibration_bound_warnings(values, lower, upper, names) -> list[str]:
     out = []
     for name, v, lo, hi in zip(names, values, lower, upper):
-        tol = 1e-4 * (hi - lo)
-        if v <= lo + tol or v >= hi - tol:
-            side = "lower" if v <= lo + tol else "upper"
+        side = bound_side(v, lo, hi)
+        if side:
             out.append(f"calibration: {name.removeprefix('log_')} = {np.exp(v):.4g} sits at the {side} bound of its range "
                        f"[{np.exp(lo):.4g}, {np.exp(hi):.4g}]; the reference may be in wrong units or not a trunk")
     return out

@@ -42,3 +42,10 @@ def linear_trend(x: np.ndarray, y: np.ndarray) -> dict:
     se = np.sqrt(s2 / float(((x - x.mean()) ** 2).sum())) if s2 > 0 else 0.0
     t = float(coef[1] / se) if se > 0 else float(np.sign(coef[1]) * np.inf) if coef[1] else 0.0
     return {"slope": float(coef[1]), "t": t, "n": int(x.size)}
+
+
+def bound_side(value: float, lower: float, upper: float, rel_tol: float = 1e-4) -> str | None:
+    """"lower" or "upper" where ``value`` sits within ``rel_tol`` of the range's width at
+    that bound, else None: a fit that ended there was stopped by its range, not the data."""
+    tol = rel_tol * (upper - lower)
+    return "lower" if value <= lower + tol else "upper" if value >= upper - tol else None

@@ -19,6 +19,7 @@ from trunklab.datagen.atomic_output import check_output_dir, staged_dir
 from trunklab.datagen.effects import make_effect
 from trunklab.datagen.errors import InputError
 from trunklab.datagen.families import family
+from trunklab.datagen.diagnosis.metrics import bound_side
 from trunklab.datagen.measurements.plausibility import check_resolves_trunk
 
 
@@ -52,9 +53,8 @@ def bound_warnings(data, baseline: dict) -> list[str]:
         value = baseline["parameters"].get(name)
         if value is None or not (math.isfinite(lo) and math.isfinite(hi)):
             continue
-        tol = 1e-4 * (hi - lo)
-        if value <= lo + tol or value >= hi - tol:
-            side = "lower" if value <= lo + tol else "upper"
+        side = bound_side(value, lo, hi)
+        if side:
             out.append(f"baseline fit: {name} = {value:.4g} sits at the {side} bound of its range "
                        f"[{lo:g}, {hi:g}]; the measurements may be in wrong units or not a trunk")
     return out

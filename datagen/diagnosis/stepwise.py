@@ -107,15 +107,20 @@ def stepwise(report: dict, adapter, run, max_steps: int = MAX_STEPS) -> dict:
             _promote(report, accepted[0], after_first)
     report["missing_effects"] = accepted
     report["steps"] = steps
-    report["_final_model"] = _final_model(current, stage, stage_on_current, bool(accepted))
+    report["_final_model"] = _final_model(current, stage, stage_on_current, bool(accepted), report)
     return report
 
 
-def _final_model(current, stage: dict, on_current: bool, any_accepted: bool):
+def _final_model(current, stage: dict, on_current: bool, any_accepted: bool, first: dict):
     """(adapter, parameters) of the last model: every accepted effect in it (none where the
     probation failed and nothing was kept), for what follows the search (discovery)."""
     if not any_accepted:
-        while current.accepted:  # a probation that failed: back to the model without it
+        if current.accepted:
+            # A probation that failed: back to the model without its effect, with the first
+            # diagnosis's baseline parameters (fitted without it; the probation's stage holds
+            # parameters refitted with the effect in).
+            stage, on_current = first, True
+        while current.accepted:
             current = _without_last(current)
     source = stage["baseline"]["parameters"] if on_current else (stage.get("with_effect") or {}).get("parameters", {})
     x = np.array([float(source.get(n, x0)) for n, x0 in zip(current.base_names, current.base_x0)])

@@ -7,7 +7,10 @@ element it is a plain fitted one-mode approximation: the linear stage tries ever
 linear element there (minutes on a null file), and its relaxation element would take the
 Maxwell element in itself. Planted strengths in physical units: strain stiffening
 s k / u_ref^2 = 0.25 * 6847.8 / 0.02^2 = 4.28e6 N/m^3; quadratic damping 800 N s^2/m^2; the
-Maxwell spring s k = 0.5 * 6847.8 = 3424 N/m, its time constant 0.2 s.
+Maxwell spring s k = 0.5 * 6847.8 = 3424 N/m, its time constant 0.2 s; the contact stop
+3 k = 20543 N/m beyond 12 mm; Dahl friction 15 N with x_d = 1 mm (presliding stiffness
+15 N / 1 mm = 15000 N/m). Dahl's state is checked against its closed-form loop branches and
+against solve_ivp.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trunklab.datagen.diagnosis.discovery import _lowpass, discover, library, write_discovered_effect
+from trunklab.datagen.diagnosis.discovery import discover, library, write_discovered_effect
+from trunklab.datagen.diagnosis.discovery_terms import _lowpass, dahl_state
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "foreign"))
 import human_truth as ht  # noqa: E402
@@ -158,3 +162,97 @@ def test_memory_terms_are_listed_but_not_in_the_force(tmp_path, isolated_effect_
     cls = effect_class("discovered_effect", model="human")
     assert np.all(cls(1.0).force(1.0, np.array([0.01, 0.02]), np.array([0.1, 0.0]),
                                  HumanEffectContext(7000.0)) == 0.0)
+
+
+def test_dahl_state_follows_its_closed_form_loop_branches():
+    # From rest up to u_max: z = z_c (1 - exp(-u / z_c)); back down from there:
+    # z = -z_c + (z_top + z_c) exp(-(u_max - u) / z_c). Exact for any sampling.
+    z_c, u_max = 1e-3, 4e-3
+    up = np.linspace(0.0, u_max, 17)
+    down = np.linspace(u_max, -u_max, 40)[1:]
+    z = dahl_state(np.concatenate([up, down]), z_c)
+    z_top = z_c * (1 - np.exp(-u_max / z_c))
+    assert np.max(np.abs(z[: up.size] - z_c * (1 - np.exp(-up / z_c)))) < 1e-12 * z_c
+    assert np.max(np.abs(z[up.size:] - (-z_c + (z_top + z_c) * np.exp(-(u_max - down) / z_c)))) < 1e-12 * z_c
+    # Rate independence: the same path sampled ten times finer gives the same loop.
+    fine = dahl_state(np.concatenate([np.linspace(0.0, u_max, 161), np.linspace(u_max, -u_max, 391)[1:]]), z_c)
+    assert abs(fine[-1] - z[-1]) < 1e-12 * z_c and abs(fine[160] - z[up.size - 1]) < 1e-12 * z_c
+    assert np.all(np.abs(z) < z_c)
+
+
+def test_dahl_state_is_the_presliding_ode_along_a_smooth_motion():
+    from scipy.integrate import solve_ivp
+
+    z_c, dt = 5e-4, 1e-3
+    t = np.arange(0.0, 2.0, dt)
+
+    def u_of(tt):
+        return 0.01 * np.sin(2 * np.pi * tt) * np.exp(-0.5 * tt)
+
+    def rhs(tt, z):
+        h = 1e-7  # v by central difference of the smooth u, independent of the sampling
+        v = (u_of(tt + h) - u_of(tt - h)) / (2 * h)
+        return [v * (1 - np.sign(v) * z[0] / z_c)]
+
+    ref = solve_ivp(rhs, (0.0, t[-1]), [0.0], t_eval=t, rtol=1e-10, atol=1e-13, max_step=dt / 4).y[0]
+    z = dahl_state(u_of(t), z_c)
+    assert np.max(np.abs(z - ref)) < 2e-3 * z_c
+
+
+def test_stops_and_loops_scale_with_the_motion():
+    dt = 2e-3
+    assert not any(t.name.startswith(("(u-", "dahl")) for t in library(dt))
+    terms = {t.name: t for t in library(dt, 0.020)}
+    stop = terms["(u-10 mm)_+"]
+    u = np.array([-0.01, 0.0, 0.009, 0.011, 0.03])
+    assert np.allclose(stop.phi(u, 0 * u, dt), [0.0, 0.0, 0.0, 0.001, 0.02])
+    assert stop.kinds == ("stiffening", "softening") and stop.displacement_m == pytest.approx(0.010)
+    assert np.allclose(eval(stop.code, {"np": np, "u": u}), stop.phi(u, 0 * u, dt))
+    loops = [t for t in terms.values() if t.name.startswith("dahl")]
+    assert loops and all(t.code is None and t.kinds == ("hysteresis", "other") for t in loops)
+    assert max(t.displacement_m for t in loops) < 0.020  # each loop saturates within the motion
+    # Twice the motion, twice the gaps: the grid follows the trunk, not a fixed millimetre scale.
+    assert "(u-20 mm)_+" in {t.name for t in library(dt, 0.040)}
+
+
+def test_contact_stop_is_found_as_a_one_sided_stiffening(discovered):
+    result, _ = discovered("contact_stop", 3.0, baseline="one_mode")
+    assert result is not None
+    assert result["dominant_kind"] == "stiffening"
+    top = max(result["terms"], key=lambda t: t["heldout_chi2_cost"])
+    assert top["term"].startswith("(u-") and 0.008 <= top["displacement_m"] <= 0.016
+    assert result["heldout_excess_explained"] >= 0.5
+
+
+def test_dahl_friction_is_found_as_a_hysteresis(discovered):
+    result, _ = discovered("dahl_friction", 15.0, baseline="one_mode")
+    assert result is not None
+    assert result["dominant_kind"] == "hysteresis"
+    assert result["heldout_excess_explained"] >= 0.5
+    # The loops' sliding forces (coefficient * z_c) add up near the planted 15 N.
+    sliding = sum(t["coefficient"] * t["displacement_m"] for t in result["terms"] if t["term"].startswith("dahl"))
+    assert 7.5 < sliding < 30.0
+
+
+def test_hysteresis_is_listed_as_a_state_not_put_in_the_force(tmp_path, isolated_effect_registry):
+    from trunklab.datagen.effects.base import effect_class
+    from trunklab.datagen.effects.plugins import load_plugins
+    from trunklab.effects import HumanEffectContext
+
+    result = {"terms": [
+        {"term": "dahl(z_c 1 mm)", "kind": "hysteresis", "coefficient": 15000.0, "units": "N/m",
+         "ci95": [14000.0, 16000.0], "time_constant_s": None, "displacement_m": 0.001, "code": None},
+        {"term": "(u-12 mm)_+", "kind": "stiffening", "coefficient": 20000.0, "units": "N/m",
+         "ci95": [19000.0, 21000.0], "time_constant_s": None, "displacement_m": 0.012,
+         "code": "np.maximum(u - 0.012, 0.0)"}],
+        "heldout_error": 0.01, "heldout_error_before": 0.05, "heldout_excess_explained": 0.9,
+        "effect_file": None}
+    text = write_discovered_effect(result, tmp_path / "loop.py").read_text()
+    memory_part = text[text.index("Not expressible"):]
+    assert "dahl(z_c 1 mm)" in memory_part and "internal state" in memory_part
+    assert "sliding force 15 N" in memory_part
+    load_plugins([str(tmp_path / "loop.py")])
+    cls = effect_class("discovered_effect", model="human")
+    u = np.array([0.0, 0.011, 0.013, 0.02])
+    force = cls(1.0).force(1.0, u, 0 * u, HumanEffectContext(7000.0))
+    assert np.allclose(force, 20000.0 * np.maximum(u - 0.012, 0.0))  # the stop only

@@ -30,6 +30,10 @@ LOW_NOISE, HIGH_NOISE = 1.0, 3.0
 RULE_SHARE, RULE_CHI2_DROP = 0.5, 25.0   # the held-out rule of docs/diagnosis.md, step 5
 # The kit's name for a planted effect where it names that physics otherwise (linear elements).
 KIT_NAME = {"maxwell_relaxation": "viscoelastic_relaxation", "delayed_reflex": "reflex_feedback"}
+# The kind of discovered term that is the planted physics (report.json `discovered`): a stop
+# is a stiffening, Dahl's presliding friction a hysteresis.
+DISCOVERY_KIND = {"maxwell_relaxation": "relaxation", "delayed_reflex": "delayed_feedback",
+                  "contact_stop": "stiffening", "dahl_friction": "hysteresis"}
 
 
 def cases(quick: bool) -> list[dict]:
@@ -93,6 +97,8 @@ def score_case(case: dict, report: dict, wall_s: float) -> dict:
         "discovered": [(t["kind"], t["term"], round(t["coefficient"], 4))
                        for t in (report.get("discovered") or {}).get("terms", [])],
         "discovered_excess_explained": _f((report.get("discovered") or {}).get("heldout_excess_explained")),
+        "discovered_kind": (report.get("discovered") or {}).get("dominant_kind"),
+        "expected_kind": DISCOVERY_KIND.get(case["effect"]),
         "top": named["effect"] if named is not None else (None if top is None else top["effect"]),
         "top_heldout_excess_explained": None if top is None else _f(top.get("heldout_excess_explained")),
         "top_rejected_because": None if top is None else top.get("rejected_because"),
@@ -171,6 +177,12 @@ def summarise(rows: list[dict]) -> dict:
     def halved(r):
         return r.get("heldout_excess_explained") is not None and r["heldout_excess_explained"] >= 0.5
 
+    def discovered_right(r):
+        return (r.get("discovered_kind") == r.get("expected_kind") and r.get("discovered_excess_explained") is not None
+                and r["discovered_excess_explained"] >= 0.5)
+
+    # Discovery is needed where neither the library nor the linear stage named the physics.
+    needed = [r for r in out_lib if r["missing_effect"] != r.get("expected")]
     said = {}
     named_right = sum(r["missing_effect"] == r.get("expected") for r in out_lib)
     for r in out_lib:
@@ -197,6 +209,11 @@ def summarise(rows: list[dict]) -> dict:
                 for r in out_lib), len(out_lib)),
         "outside_what_is_said": said,
         "outside_named_right": _rate(named_right, len(out_lib)),
+        "outside_discovery_needed_right_kind_and_halved": _rate(sum(map(discovered_right, needed)), len(needed)),
+        "outside_named_or_discovered_right": _rate(
+            sum(r["missing_effect"] == r.get("expected") or discovered_right(r) for r in out_lib), len(out_lib)),
+        "discovered_on_null_files": _rate(sum(bool(r.get("discovered")) for r in nulls), len(nulls)),
+        "discovered_on_library_cases": _rate(sum(bool(r.get("discovered")) for r in lib), len(lib)),
         "wall_s_median": round(statistics.median(walls), 1) if walls else None,
         "wall_s_max": round(max(walls), 1) if walls else None,
         "wall_le_60s": _rate(sum(w <= 60 for w in walls), len(walls)),
@@ -216,7 +233,8 @@ def _discovered(r: dict) -> str:
     if not terms:
         return "none"
     share = r.get("discovered_excess_explained")
-    return "; ".join(f"{kind} {term} {coef:.3g}" for kind, term, coef in terms) + (
+    lead = f"**{r['discovered_kind']}**: " if r.get("discovered_kind") else ""
+    return lead + "; ".join(f"{kind} {term} {coef:.3g}" for kind, term, coef in terms) + (
         "" if share is None else f" ({share:.2f})")
 
 

@@ -129,6 +129,8 @@ def test_noise_is_seeded_and_has_the_documented_size():
     ("delayed_reflex", lambda u, k, s: (1 + s) * k * u),
     ("maxwell_relaxation", lambda u, k, s: k * u),        # the dashpot has relaxed
     ("quadratic_damping", lambda u, k, s: k * u),
+    ("contact_stop", lambda u, k, s: k * u + s * k * ht.CONTACT_SMOOTH_M
+     * np.logaddexp(0.0, (u - ht.CONTACT_U_M) / ht.CONTACT_SMOOTH_M)),
 ])
 def test_static_equilibrium_after_a_long_hold(effect, static):
     st = ht.STRUCTURES["sdof"]
