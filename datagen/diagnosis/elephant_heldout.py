@@ -3,8 +3,12 @@
 Contract:
 
 * :func:`grid_start` and :func:`transferred_start` give start numbers for programme fits
-  (a coarse grid over the bending bump; the baseline's numbers moved as a candidate moved
-  the fitting trials').
+  (a coarse grid over the bending bump, and optionally over where an elongating reach's
+  radial muscles contract; the baseline's numbers moved as a candidate moved the fitting
+  trials').
+* :func:`fit_from_grid` fits every trial's programme from the grid, each elongating reach
+  both with uniform and with localised radial contraction, keeping the localised fit only
+  where it is better by ``LOCALISE_MARGIN_CHI2`` sigma^2.
 * :func:`other_folds` splits the fitting trials into the remaining folds of the held-out
   rotation (trial k in fold k mod 4, so the primary held-out trials 4, 8, ... are one fold).
 * :func:`crossvalidate` holds out each of those folds in turn for one candidate: its
@@ -85,8 +89,9 @@ def fit_from_grid(trials: list[MeasuredTrial], trunks: list, sigma_m: float) -> 
     and, for elongating reaches, also from the best localised radial start, side by side
     in one fit; per trial the localised fit only where it lowers the misfit by more than
     ``LOCALISE_MARGIN_CHI2`` sigma^2. Why both: a uniform reach stays uniform
-    (elephant_fit.RADIAL_SHAPE), and on peer-simulated reaches that elongate one region
-    the uniform fit stayed at chi^2 6.1 per sample where the localised one reached 1.2."""
+    (elephant_fit.RADIAL_SHAPE), and peer-simulated reaches that elongate one region were
+    left at chi^2 6-17 per sample by the uniform fit, against 1.3-2.8 for the pure bends of
+    the same file."""
     uniform = grid_start(trials, trunks)
     elongating = [k for k, t in enumerate(trials) if t.movement_class != "B"]
     if not elongating:
