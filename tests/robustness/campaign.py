@@ -124,17 +124,24 @@ def run_prepare(case, ws: Path) -> str | None:
     """The case's own setup (damaging a copy, say), in a child so no thread pool starts here."""
     if case.prepare is None:
         return None
+    def prepare() -> None:
+        os.chdir(ws / case.cwd)
+        case.prepare(ws)
+    return None if _in_child(prepare) else "prepare failed"
+
+
+def _in_child(work) -> bool:
+    """Run ``work()`` in a forked child (its imports, chdir and state stay there); True on success."""
     pid = os.fork()
     if pid == 0:
         try:
-            os.chdir(ws / case.cwd)
-            case.prepare(ws)
+            work()
         except BaseException:
             traceback.print_exc()
             os._exit(1)
         os._exit(0)
     _, status = os.waitpid(pid, 0)
-    return None if os.waitstatus_to_exitcode(status) == 0 else "prepare failed"
+    return os.waitstatus_to_exitcode(status) == 0
 
 
 def _kill_group(pgid: int) -> None:
@@ -231,16 +238,7 @@ def make_subreaper() -> None:
 
 
 def build_workspace(ws: Path) -> None:
-    pid = os.fork()
-    if pid == 0:
-        try:
-            cases_module.build_workspace(ws)
-        except BaseException:
-            traceback.print_exc()
-            os._exit(1)
-        os._exit(0)
-    _, status = os.waitpid(pid, 0)
-    if os.waitstatus_to_exitcode(status) != 0:
+    if not _in_child(lambda: cases_module.build_workspace(ws)):
         raise SystemExit("campaign: building the workspace failed (see above)")
 
 

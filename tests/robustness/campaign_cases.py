@@ -19,7 +19,6 @@ import json
 import os
 import shutil
 import signal
-import stat
 import subprocess
 import sys
 import time
@@ -50,26 +49,7 @@ class Case:
 
 # --- the workspace --------------------------------------------------------------------------
 
-DEF_BASE = """
-[sweep]
-model = "human"
-n_samples = 4
-shard_size = 2
-[base]
-subject = "P1"
-calibrated = false
-[parameters.damping_ratio]
-dist = "uniform"
-lo = 0.15
-hi = 0.3
-[parameters.stiffness_scale]
-dist = "lognormal"
-median = 1.8
-sigma = 0.2
-[task]
-force_levels_N = [90.0, 120.0]
-duration_s = 1.0
-"""
+from test_sweep_bounds import BASE as DEF_BASE  # noqa: E402  (the suite's definition, on the path campaign.py sets)
 
 # Definition faults the suite's table (test_sweep_bounds.BAD) does not hold: (old, new) edits.
 MORE_DEFINITIONS = {

@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.measurements.lab.readers import trial_recordings
+from trunklab.datagen.measurements.lab.readers import trial_recordings, trial_window
 from trunklab.datagen.measurements.lab.signals import fill_gaps, resample
 from trunklab.datagen.measurements.lab.units import si_factor
 
@@ -85,12 +85,7 @@ def _trial_fit(marker_set, trial, mmap, source):
     unit = mmap.unit or marker_set.unit
     factor = si_factor("length", unit, f"markers of {source}")
     t = marker_set.times_s()
-    lo = t[0] if trial.start_s is None else trial.start_s
-    hi = t[-1] if trial.end_s is None else trial.end_s
-    keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
-    if keep.sum() < 3:
-        raise InputError(f"trial {trial.name}: the window {lo:g}-{hi:g} s holds no marker frames "
-                         f"(recorded {t[0]:g}-{t[-1]:g} s)")
+    keep = trial_window(t, trial, "marker frames")
     t = t[keep]
     rings = mmap.sections or {s: (name,) for s, name in mmap.centres.items()}
     labels = tuple(name for s in sorted(rings) for name in rings[s])

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from trunklab.datagen.errors import InputError
-from trunklab.datagen.measurements.lab.readers import trial_recordings
+from trunklab.datagen.measurements.lab.readers import trial_recordings, trial_window
 from trunklab.datagen.measurements.lab.signals import (
     anti_alias,
     clipped_fraction,
@@ -54,12 +54,7 @@ def _channel_si(recording, channel_map, quantity, trial, max_gap_s, warnings):
         warnings.append(f"{what}: the file says {channel.unit}, the map says {channel_map.unit} "
                         f"(scale {channel_map.scale:g}); the map is used")
     t = channel.times_s()
-    lo = t[0] if trial.start_s is None else trial.start_s
-    hi = t[-1] if trial.end_s is None else trial.end_s
-    keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
-    if keep.sum() < 3:
-        raise InputError(f"trial {trial.name}: the window {lo:g}-{hi:g} s holds no samples of {what} "
-                         f"(recorded {t[0]:g}-{t[-1]:g} s)")
+    keep = trial_window(t, trial, f"samples of {what}")
     raw = channel.values[keep]
     clipped = clipped_fraction(raw)
     if clipped > CLIPPED_WARN_FRACTION:

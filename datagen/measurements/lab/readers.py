@@ -56,3 +56,15 @@ def trial_recordings(path: str | Path, lab_map, warnings: list[str]):
             recordings[file] = read_lab_file(file, lab_map.file)
             warnings += [f"{recordings[file].source}: {n}" for n in recordings[file].notes]
         yield trial, recordings[file]
+
+
+def trial_window(t, trial, what: str):
+    """The samples of times ``t`` inside ``trial``'s time window (the whole recording where the
+    map gives none); fewer than 3 is an :class:`InputError` naming the trial and ``what``."""
+    lo = t[0] if trial.start_s is None else trial.start_s
+    hi = t[-1] if trial.end_s is None else trial.end_s
+    keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    if keep.sum() < 3:
+        raise InputError(f"trial {trial.name}: the window {lo:g}-{hi:g} s holds no {what} "
+                         f"(recorded {t[0]:g}-{t[-1]:g} s)")
+    return keep
