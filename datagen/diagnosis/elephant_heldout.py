@@ -2,7 +2,7 @@
 
 Contract:
 
-* :func:`grid_start` and :func:`transferred_start` give start numbers for programme fits
+* :func:`grid_starts` and :func:`transferred_start` give start numbers for programme fits
   (a coarse grid over the bending bump, and optionally over where an elongating reach's
   radial muscles contract; the baseline's numbers moved as a candidate moved the fitting
   trials').
@@ -50,11 +50,12 @@ GRID_RADIAL_CENTRES = (0.25, 0.5, 0.75)
 GRID_RADIAL_SHARPNESS = (6.25, 16.0)
 
 
-def grid_start(trials: list[MeasuredTrial], trunk, localised: bool = False) -> np.ndarray:
-    """Class start values with the bending bump placed by a coarse grid (one batch), radial
-    contraction uniform, under one trunk or one trunk per trial. ``localised``: for
-    reaches that elongate, the radial contraction is then localised by a second grid
-    around that best bend (one more batch); pure bends stay uniform."""
+def grid_starts(trials: list[MeasuredTrial], trunk) -> tuple[np.ndarray, np.ndarray]:
+    """(uniform, localised) start numbers, under one trunk or one trunk per trial. Uniform:
+    class start values with the bending bump placed by a coarse grid (one batch), radial
+    contraction uniform. Localised: for reaches that elongate, the radial contraction then
+    placed by a second grid around that best bend (one more batch); pure bends keep their
+    uniform start."""
     trunks = list(trunk) if isinstance(trunk, (list, tuple)) else [trunk] * len(trials)
     bends = []
     for k, tr in enumerate(trials):
@@ -64,18 +65,18 @@ def grid_start(trials: list[MeasuredTrial], trunk, localised: bool = False) -> n
                 p = base.copy()
                 p[3], p[4] = c, w
                 bends.append((k, p))
-    best = _best_of_grid(trials, trunks, bends, {})
-    if localised:
-        radial = []
-        for k, tr in enumerate(trials):
-            for c in GRID_RADIAL_CENTRES if tr.movement_class != "B" else ():
-                for sharpness in GRID_RADIAL_SHARPNESS:
-                    p = best[k][1].copy()
-                    p[9], p[10] = c, sharpness
-                    radial.append((k, p))
-        elongating = {k for k, _ in radial}
-        best = _best_of_grid(trials, trunks, radial, {k: v for k, v in best.items() if k not in elongating})
-    return np.array([best[k][1] for k in range(len(trials))])
+    uniform = _best_of_grid(trials, trunks, bends, {})
+    radial = []
+    for k, tr in enumerate(trials):
+        for c in GRID_RADIAL_CENTRES if tr.movement_class != "B" else ():
+            for sharpness in GRID_RADIAL_SHARPNESS:
+                p = uniform[k][1].copy()
+                p[9], p[10] = c, sharpness
+                radial.append((k, p))
+    elongating = {k for k, _ in radial}
+    localised = _best_of_grid(trials, trunks, radial, {k: v for k, v in uniform.items() if k not in elongating})
+    return (np.array([uniform[k][1] for k in range(len(trials))]),
+            np.array([localised[k][1] for k in range(len(trials))]))
 
 
 # How much better (in units of sigma^2, the chi^2 drop) a localised radial contraction must
@@ -92,13 +93,12 @@ def fit_from_grid(trials: list[MeasuredTrial], trunks: list, sigma_m: float) -> 
     (elephant_fit.RADIAL_SHAPE), and peer-simulated reaches that elongate one region were
     left at chi^2 6-17 per sample by the uniform fit, against 1.3-2.8 for the pure bends of
     the same file."""
-    uniform = grid_start(trials, trunks)
+    uniform, localised = grid_starts(trials, trunks)
     elongating = [k for k, t in enumerate(trials) if t.movement_class != "B"]
     if not elongating:
         return fit_programmes(trials, trunks, uniform)
-    localised = grid_start([trials[k] for k in elongating], [trunks[k] for k in elongating], localised=True)
     both = fit_programmes(trials + [trials[k] for k in elongating], list(trunks) + [trunks[k] for k in elongating],
-                          np.vstack([uniform, localised]))
+                          np.vstack([uniform, localised[elongating]]))
     pick = list(range(len(trials)))
     for i, k in enumerate(elongating):
         if both.rss[len(trials) + i] < both.rss[k] - LOCALISE_MARGIN_CHI2 * sigma_m**2:

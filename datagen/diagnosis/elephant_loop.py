@@ -59,7 +59,7 @@ from trunklab.datagen.diagnosis.elephant_bounds import programme_bound_warnings
 from trunklab.datagen.diagnosis.elephant_fit import (EffectProblem, ProgrammeFit, StrengthFit, best_start,
                                                      fit_programmes, fit_strengths, linearise,
                                                      profiled_numbers, strength_information)
-from trunklab.datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossvalidate, fit_from_grid, grid_start,
+from trunklab.datagen.diagnosis.elephant_heldout import (HELDOUT_EVERY, crossvalidate, fit_from_grid, grid_starts,
                                                          other_folds,
                                                          transferred_start)
 from trunklab.datagen.diagnosis.elephant_sim import RUNS, MeasuredTrial, parallel_reaches
@@ -307,10 +307,11 @@ class ElephantDiagnosis:
         held-out programmes are refitted alongside, with the same iterations, so that no
         candidate wins by merely getting more of them (``base_held`` is replaced).
 
-        A candidate's held-out fit starts from the best of three points, as the baseline's
+        A candidate's held-out fit starts from the best of four points, as the baseline's
         started from the best of its grid: the baseline's held-out numbers, those numbers
         moved by the mean change the candidate's refit made to the fitting trials of the
-        same movement class, and the grid start under the candidate's trunk. Why: a strong
+        same movement class, and the grid starts under the candidate's trunk (uniform and,
+        for elongating reaches, localised radial contraction). Why: a strong
         stiffness effect can need programmes far from the baseline's; started from the
         baseline's numbers only, a planted gradient of 0.5, refitted at 0.495, left one
         held-out trial at chi^2 1.30 per sample against 0.98 from its grid start, and the
@@ -320,10 +321,9 @@ class ElephantDiagnosis:
         trunks = [trunk_with(n, r.strength, self.reference) for n, r in zip(names, strength_fits) for _ in held_k]
         moved = np.concatenate([transferred_start(trials, fit_k, held_k, self.base.numbers, r.programmes.numbers)
                                 for r in strength_fits])
+        grid_uniform, grid_localised = grid_starts(held_trials * len(names), trunks)
         start = best_start(held_trials * len(names), trunks,
-                           [np.tile(self.base_held.numbers, (len(names), 1)), moved,
-                            grid_start(held_trials * len(names), trunks),
-                            grid_start(held_trials * len(names), trunks, localised=True)])
+                           [np.tile(self.base_held.numbers, (len(names), 1)), moved, grid_uniform, grid_localised])
         held_all = fit_programmes(held_trials * (len(names) + 1), [self.base_trunk] * nh + trunks,
                                   np.vstack([self.base_held.numbers, start]))
         self.base_held = held_all.subset(list(range(nh)))

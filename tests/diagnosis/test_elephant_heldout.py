@@ -7,7 +7,7 @@ import numpy as np
 
 from trunklab.datagen.diagnosis import elephant_heldout
 from trunklab.datagen.diagnosis.elephant_fit import EffectProblem, fit_programmes
-from trunklab.datagen.diagnosis.elephant_heldout import crossvalidate, grid_start, other_folds
+from trunklab.datagen.diagnosis.elephant_heldout import crossvalidate, grid_starts, other_folds
 from trunklab.datagen.diagnosis.elephant_loop import measured_trials, split, trunk_with
 from trunklab.datagen.measurements.elephant_backbone import load_elephant_backbone
 from trunklab.datagen.measurements.synthesize import synthesize
@@ -28,7 +28,7 @@ def test_a_fold_strength_is_never_fitted_on_the_trials_it_judges(tmp_path, monke
     trials = measured_trials(load_elephant_backbone(path))
     fit_k, held_k = split(trials)
     base_trunk = trunk_with(None, 0.0)
-    base = fit_programmes(trials, [base_trunk] * 4, grid_start(trials, base_trunk), max_iter=2)
+    base = fit_programmes(trials, [base_trunk] * 4, grid_starts(trials, base_trunk)[0], max_iter=2)
     fitted_on = []
     real = elephant_heldout.fit_strengths
 
