@@ -11,8 +11,8 @@ accepted effects in it: on the foreign contact stop, which strain_stiffening pas
 chi^2 per held-out value left, the stop is then proposed (docs/foreign_data.md).
 
 The linearisation: every force here resists motion at T8, so the trunk's displacement is
-H * (F - f), H the model's linear T8 receptance, and a model lacking f leaves the residual
-r = y_meas - H * F ~ -H * f. A term phi_j, evaluated on the model's smooth motion (never on
+H * (F - f), H the model's linear T8 receptance (its tangent where effects were accepted,
+under Limits), and a model lacking f leaves the residual r = y_meas - H * F ~ -H * f. A term phi_j, evaluated on the model's smooth motion (never on
 the noisy data), gives the column c_j = -H * phi_j(u, v), filtered by the model's own exact
 linear recursion, and r ~ J dx + sum_j theta_j c_j is linear in theta, with the baseline's
 parameters free beside it (J their Jacobian: the baseline was fitted without the term and has
@@ -25,13 +25,16 @@ fitting levels only); the held-out levels decide which are kept (:func:`_pursuit
 
 Limits:
 
-- H is the linear baseline's: where effects were accepted, the residual is against the full
-  model, but their tangent stiffness and damping are left out of H. A term that replaces an
-  accepted effect is then proposed beside a partial negative of it, its coefficient biased:
-  the contact stop (3 k = 20.5 kN/m beyond 12 mm) after strain_stiffening comes back as
-  (u - 12 mm)_+ at 6.7 kN/m with a negative u^3, explaining 0.66 of the held-out excess;
-  against the linear baseline alone the same library finds 16.4 kN/m at 11.8 mm (the
-  short-record test).
+- Where effects were accepted, H is the whole model's tangent along its own trajectory (the
+  response to each term's force as a small extra load, by central differences through the
+  model's own Newmark, :data:`TANGENT_STEP`), so the accepted effects' tangent stiffness and
+  damping are in the columns. With the linear H alone, the contact stop (3 k = 20.5 kN/m
+  beyond 12 mm) after strain_stiffening came back as (u - 12 mm)_+ at 6.7 kN/m beside a
+  negative u^3, explaining 0.66 of the held-out excess; with the tangent, 17.3 kN/m beside
+  a u^3 of -1.23e7 N/m^3 (a partial negative of the accepted cubic), explaining 0.98
+  (docs/foreign_data.md). A term that replaces an accepted effect still comes with a
+  partial negative of it: the accepted strength is refitted beside the terms only to first
+  order.
 - Dry friction that sticks is beyond the iteration: a model that never sticks is a poor
   point to linearise at, and another term may be proposed in its place. A presliding loop
   (Dahl's) is within it: its state is carried along the model's motion.
@@ -42,6 +45,11 @@ Limits:
 - A flexible linear baseline (an approximation with a relaxation or reflex element, spare
   modes) absorbs linear memory, which is then not proposed, or proposed weakened; against the
   FE trunk, whose own linear misfit is large, linear terms are proposed for that misfit.
+- The baseline's parameters (the accepted strengths among them) stay within their bounds
+  in every fit (:meth:`_Problem.solve`). The claimed held-out error is the linearised
+  model's, though, and a large step of the parameters can leave the real model far from
+  it. A foreign reflex against a one-mode baseline claimed 0.0064 with two delayed terms;
+  the model with the written effect gave 0.0154 at the same parameters.
 - Intervals are Wald intervals from the noise alone (sigma^2 (C^T C)^-1, the baseline's
   parameters included): a misfit the library cannot express is not in them.
 """
@@ -67,9 +75,13 @@ RCOND = 1e-6  # on standardised columns: no step along a direction the data bare
 DEPENDENT = 1e-6  # a column this close (relative norm) to the chosen ones' span adds nothing
 
 
+TANGENT_STEP = 1e-3  # the input step of a tangent column, relative to the largest measured force
+
+
 class _Linearised:
     """The model at base parameters x: prediction on every trial, its Jacobian in x (forward
-    steps), and H: the structure's modes and its own linear elements, no accepted effect."""
+    steps), and H: the structure's modes and its own linear elements, and, where effects were
+    accepted, the tangent of the whole model along its own trajectory."""
 
     def __init__(self, adapter, x):
         p = len(adapter.structure.names)
@@ -77,6 +89,8 @@ class _Linearised:
         self.row = adapter.structure.rows(x[:p])
         own = getattr(adapter.structure, "terms", None)  # a relaxation or reflex element's force
         self.linear_terms = () if own is None else tuple(own(x[:p]))
+        accepted = adapter._accepted_classes() if getattr(adapter, "accepted", ()) else []
+        self.accepted_terms = tuple(zip(accepted, map(float, x[p:])))
         step = np.asarray(adapter.base_step, float)
         step = step if step.shape == x.shape else 1e-4 * np.maximum(np.abs(x), 1.0)
         self.every = list(range(len(adapter.trials)))
@@ -96,9 +110,29 @@ class _Linearised:
         for k, term in enumerate(terms):
             for i, (u, v) in enumerate(motion):
                 phi[k, i, : u.size] = term.phi(u, v, self.dt)  # zeros after: H is causal
-        out = -simulate_rows([self.row], [self.linear_terms], phi.reshape(-1, n_max), self.dt)[0]
+        if any(s != 0.0 for _, s in self.accepted_terms):
+            out = self._tangent(phi)
+        else:
+            out = -simulate_rows([self.row], [self.linear_terms], phi.reshape(-1, n_max), self.dt)[0]
         out = out.reshape(len(terms), len(motion), n_max)
         return np.concatenate([out[:, i, : b - a].T for i, (a, b) in enumerate(self.spans)])
+
+    def _tangent(self, phi) -> np.ndarray:
+        """The whole model's response to the term forces phi (n_terms, n_trials, n_max) as a
+        small extra load against the measured push, by central differences of the input:
+        the accepted effects' tangent stiffness and damping along the trajectory are in it,
+        which the linear H lacks (a stop found after strain_stiffening came out at a third of
+        its stiffness without them)."""
+        forces = self.adapter.forces  # the model's own (low-passed) inputs
+        if phi.shape[0] == 0:
+            return np.zeros_like(phi)
+        peak = np.max(np.abs(phi), axis=(1, 2))
+        eps = np.where(peak > 0, TANGENT_STEP * np.max(np.abs(forces)) / np.where(peak > 0, peak, 1.0), 0.0)
+        loads = eps[:, None, None] * phi
+        inputs = np.stack([forces[None] - loads, forces[None] + loads]).reshape(-1, forces.shape[1])
+        y = simulate_rows([self.row], [self.linear_terms + self.accepted_terms], inputs, self.dt)[0]
+        y = y.reshape(2, *phi.shape)
+        return (y[0] - y[1]) / np.where(eps > 0, 2.0 * eps, 1.0)[:, None, None]
 
 
 class _Problem:
@@ -124,6 +158,26 @@ class _Problem:
     def residual(self, lin, coef, design):
         return self.data - lin.predicted - design @ coef
 
+    def solve(self, A, b, lin) -> np.ndarray:
+        """Least squares of b on A, whose first columns are the baseline's parameters (scaled)
+        and the rest terms: truncated SVD (:data:`RCOND`), or where that moves a parameter past
+        its bound (a negative residual compliance, a negative accepted strength), bounded
+        least squares with the parameters held within their bounds and the terms free. An
+        unbounded step can claim a held-out error that no physical baseline reaches (a
+        reflex's delayed term beside a negative residual compliance: 0.0061 claimed, and the
+        bounded refit of the written effect then worse than the baseline)."""
+        coef = np.linalg.lstsq(A, b, rcond=RCOND)[0]
+        q = lin.x.size
+        lo = np.minimum((self.lower - lin.x) * self.scale_x, 0.0)
+        hi = np.maximum((self.upper - lin.x) * self.scale_x, 0.0)
+        if np.all(coef[:q] >= lo) and np.all(coef[:q] <= hi):
+            return coef
+        from scipy.optimize import lsq_linear
+
+        free = np.full(A.shape[1] - q, np.inf)
+        return lsq_linear(A, b, bounds=(np.concatenate([lo, -free]), np.concatenate([hi, free])),
+                          method="bvls").x
+
     def fixed_point(self, support, lin, motion):
         """Fit the support, its terms re-evaluated on the motion that fit predicts, to the
         fixed point u = u_lin + J dx - H * f(u) (f on the baseline's motion alone biases a
@@ -133,7 +187,7 @@ class _Problem:
         for _ in range(FIXED_POINT_PASSES):
             columns = lin.columns([self.terms[j] for j in support], motion) / self.scale[support]
             design = np.hstack([lin.jacobian / self.scale_x, columns])
-            coef = np.linalg.lstsq(design[self.fit], r[self.fit], rcond=RCOND)[0]
+            coef = self.solve(design[self.fit], r[self.fit], lin)
             fitted = lin.predicted + design @ coef
             if not np.all(np.isfinite(fitted)):
                 break  # diverged: keep the last finite fit
@@ -243,7 +297,10 @@ def discover(adapter, base_x, residual_fit=None) -> dict | None:
     its memoryless code (null for memory, delay and state). ``dominant_kind`` is the kind of
     the term that costs most to drop: not the largest displacement, since a term that
     partly cancels an accepted effect (a negative u^3 beside a stop, after strain_stiffening)
-    or a neighbouring loop can be large and still be needed less."""
+    or a neighbouring loop can be large and still be needed less. ``accepted_effects`` lists
+    the model's accepted effects at the strengths refitted beside the terms (to first order,
+    within their allowed ranges), which :func:`write_discovered_effect` puts beside the
+    terms."""
     problem = _Problem(adapter, np.asarray(base_x, dtype=float), residual_fit)
     sigma2 = adapter.sigma**2
     support, (lin, coef, design, _) = _pursuit(problem, sigma2)
@@ -270,9 +327,16 @@ def discover(adapter, base_x, residual_fit=None) -> dict | None:
     if explained < EXCESS_FRACTION:
         return None  # the held-out rule of the candidates: at least half of the misfit beyond noise
     dominant = max(terms, key=lambda t: t["heldout_chi2_cost"])
+    # The accepted effects at the strengths refitted beside the terms: with the terms, the
+    # whole force the model lacked (what the effect file refits as one).
+    # Within the bounds by the fit (Problem.solve); not clipped, so that the file holds the
+    # sum that was fitted.
+    x_after = lin.x + coef[:q] / problem.scale_x
+    p = len(adapter.structure.names)
+    accepted = [{"effect": name, "strength": float(s)} for name, s in zip(adapter.accepted, x_after[p:])]
     return {"terms": terms, "dominant_kind": dominant["kind"], "heldout_error": relative_rms(after, data),
             "heldout_error_before": relative_rms(r_held, data),
-            "heldout_excess_explained": explained, "effect_file": None}
+            "heldout_excess_explained": explained, "accepted_effects": accepted, "effect_file": None}
 
 
 def _drop_one_costs(problem, lin, design, rss_held, sigma2) -> list[float]:
@@ -282,7 +346,7 @@ def _drop_one_costs(problem, lin, design, rss_held, sigma2) -> list[float]:
     out = []
     for k in range(design.shape[1] - q):
         keep = np.delete(np.arange(design.shape[1]), q + k)
-        coef = np.linalg.lstsq(design[problem.fit][:, keep], r[problem.fit], rcond=RCOND)[0]
+        coef = problem.solve(design[problem.fit][:, keep], r[problem.fit], lin)
         rest = (r - design[:, keep] @ coef)[problem.held]
         out.append(float((rest @ rest - rss_held) / sigma2))
     return out
@@ -290,16 +354,22 @@ def _drop_one_costs(problem, lin, design, rss_held, sigma2) -> list[float]:
 
 _EFFECT_FILE = '''"""A discovered human-trunk effect, written by trunklab.datagen.diagnosis.discovery.
 
-Load it with ``--effects {file_name}``. Strength 1 is the discovered force at T8 (N, positive
-resisting forward motion; u in m, v in m/s), the sum of:
+Load it with ``--effects {file_name}`` and refit the whole discovered force with
+``--add discovered_effect``. Strength 1 is the discovered force at T8 (N, positive resisting
+forward motion; u in m, v in m/s), the sum of the discovered terms
 
-{memoryless}
+{lines}
 
-Not expressible as a memoryless force, and so left out of ``force``: a relaxation needs its
-memory, a feedback its delay, and a hysteresis its internal state z (dz = du (1 - sign(du)
-z / z_c)), none of which a plug-in force of (u, v) alone can carry:
+and of the effects accepted before them (the terms were found on the model with these in):
 
-{memory}
+{accepted_lines}
+
+The memoryless terms are in ``memoryless``. The others carry a state along the model's
+Newmark step (the stateful effect contract of trunklab.effects.HumanEffect): a relaxation
+its displacement low-passed at its time constant, z' = (u - z) / tau (trapezoidal rule);
+a feedback the displacements of its latency, a delay line; a hysteresis its presliding
+displacement z, dz = du (1 - sign(du) z / z_c), exact for a motion monotonic within a step.
+Edit the tables to change or drop a term.
 
 Held-out relative RMS error {before:.4g} before, {after:.4g} after; share of the held-out
 misfit beyond noise explained {explained:.3g}.
@@ -312,6 +382,69 @@ import numpy as np
 
 from trunklab.effects import HumanEffect
 
+# (coefficient N/m, time constant s, "v" or "u"): relax_v = u - z, the stretch of a Maxwell
+# element's spring; relax_u = z, the displacement low-passed at the time constant.
+RELAXATIONS = {relaxations}
+# (coefficient N/m, latency s): the displacement u(t - latency), fed back.
+DELAYS = {delays}
+# (coefficient N/m, z_c m): Dahl's presliding displacement z; coefficient * z_c is its sliding force.
+LOOPS = {loops}
+# The effects the diagnosis had accepted, at the strengths refitted beside the terms above:
+# the terms were found on the model with them, so the whole missing force is both. The
+# hooks take the strength explicitly: an edited strength is evaluated as written, even one
+# outside the effect's allowed range.
+ACCEPTED = {accepted}
+
+
+def memoryless(u, v):
+    return {expression}
+
+
+def _delay_steps(dt_s):
+    return [max(1, int(round(latency / dt_s))) for _, latency in DELAYS]
+
+
+def state_size(dt_s):
+    """T8's last displacement, one value per relaxation and loop, each delay line."""
+    return 1 + len(RELAXATIONS) + len(LOOPS) + sum(_delay_steps(dt_s))
+
+
+def memory(u, state, dt_s):
+    """(force of the terms with a state, the state after a step to displacement u)."""
+    u_last, k = state[..., 0], 1
+    force, columns = 0.0 * (u + u_last), [u + 0.0 * u_last]
+    for coefficient, tau, of in RELAXATIONS:
+        a, b = (2.0 * tau - dt_s) / (2.0 * tau + dt_s), dt_s / (2.0 * tau + dt_s)
+        z = a * state[..., k] + b * (u + u_last)
+        force = force + coefficient * (u - z if of == "v" else z)
+        columns.append(z)
+        k += 1
+    for coefficient, z_c in LOOPS:
+        du = u - u_last
+        s = np.sign(du)
+        z = s * z_c + (state[..., k] - s * z_c) * np.exp(-np.abs(du) / z_c)
+        force = force + coefficient * z
+        columns.append(z)
+        k += 1
+    for (coefficient, _), steps in zip(DELAYS, _delay_steps(dt_s)):
+        line = state[..., k:k + steps]  # u(t - steps dt), ..., u(t - dt)
+        force = force + coefficient * line[..., 0]
+        columns += [line[..., j] for j in range(1, steps)] + [u]
+        k += steps
+    return force, np.stack(np.broadcast_arrays(*columns), axis=-1)
+
+
+def accepted_effects():
+    """(effect, strength) of each accepted effect."""
+    from trunklab.effects import make_effect
+
+    return [(make_effect(name, 0.0, model="human"), strength) for name, strength in ACCEPTED]
+
+
+def accepted_parts(shape, context):
+    """(effect, strength, its state at rest or None) of each accepted effect."""
+    return [(e, s, e.initial_state(s, shape, context)) for e, s in accepted_effects()]
+
 
 @dataclass(frozen=True)
 class DiscoveredEffect(HumanEffect):
@@ -319,12 +452,47 @@ class DiscoveredEffect(HumanEffect):
     units: ClassVar[str] = "1"
     allowed: ClassVar[tuple[float, float]] = (0.0, 10.0)
     typical: ClassVar[float] = 1.0
+    # Refitted by --add discovered_effect, not ranked beside the effects it contains.
+    diagnosis_candidate: ClassVar[bool] = False
+{methods}'''
 
+_MEMORYLESS_METHODS = """
     def force(self, strength, displacement_m, velocity_m_per_s, context):
         u = np.asarray(displacement_m, dtype=float)
         v = np.asarray(velocity_m_per_s, dtype=float)
-        return strength * ({expression})
-'''
+        accepted = sum(e.force(s, u, v, context) for e, s in accepted_effects())
+        return strength * (memoryless(u, v) + accepted)
+"""
+
+_STATEFUL_METHODS = """
+    # The state: the terms' own (state_size columns), then each stateful accepted effect's.
+    def initial_state(self, strength, shape, context):
+        own = np.zeros(tuple(shape) + (state_size(context.dt_s),))
+        return np.concatenate([own] + [r for _, _, r in accepted_parts(shape, context) if r is not None], axis=-1)
+
+    def _split(self, state, context):
+        k, out = state_size(context.dt_s), []
+        for effect, s, rest in accepted_parts(state.shape[:-1], context):
+            width = 0 if rest is None else rest.shape[-1]
+            out.append((effect, s, None if rest is None else state[..., k:k + width]))
+            k += width
+        return state[..., :state_size(context.dt_s)], out
+
+    def force(self, strength, displacement_m, velocity_m_per_s, context, state):
+        u = np.asarray(displacement_m, dtype=float)
+        v = np.asarray(velocity_m_per_s, dtype=float)
+        own, parts = self._split(state, context)
+        accepted = sum(e.force(s, u, v, context) if r is None else e.force(s, u, v, context, r)
+                       for e, s, r in parts)
+        return strength * (memoryless(u, v) + memory(u, own, context.dt_s)[0] + accepted)
+
+    def advance(self, strength, displacement_m, velocity_m_per_s, context, state):
+        u = np.broadcast_to(np.asarray(displacement_m, dtype=float), state.shape[:-1])
+        own, parts = self._split(state, context)
+        return np.concatenate([memory(u, own, context.dt_s)[1]]
+                              + [e.advance(s, u, velocity_m_per_s, context, r) for e, s, r in parts
+                                 if r is not None], axis=-1)
+"""
 
 
 def _line(term: dict) -> str:
@@ -335,21 +503,59 @@ def _line(term: dict) -> str:
             f"95 % CI [{term['ci95'][0]:.4g}, {term['ci95'][1]:.4g}]{tau})")
 
 
+def _loop_z_c(term: dict) -> float:
+    """A loop's z_c: its ``displacement_m``, or (an older dict) the millimetres its name says."""
+    if term.get("displacement_m"):
+        return float(term["displacement_m"])
+    return 1e-3 * float(term["term"].split("z_c", 1)[1].split("mm", 1)[0])
+
+
+def _stateful_tables(terms: list[dict]) -> tuple[list, list, list, list]:
+    """(relaxations, delays, loops, terms of none of these forms) of the terms with a state."""
+    relaxations, delays, loops, unknown = [], [], [], []
+    for t in terms:
+        name, c = t["term"], float(t["coefficient"])
+        if name.startswith(("relax_v(", "relax_u(")):
+            relaxations.append((c, float(t["time_constant_s"]), name[6]))
+        elif name.startswith("u(t-"):
+            delays.append((c, float(t["time_constant_s"])))
+        elif name.startswith("dahl("):
+            loops.append((c, _loop_z_c(t)))
+        else:
+            unknown.append(t)
+    return relaxations, delays, loops, unknown
+
+
 def write_discovered_effect(discovered: dict, path) -> Path:
     """Write ``discovered`` (what :func:`discover` returned) as a plug-in effect file named
-    ``discovered_effect``; sets ``discovered["effect_file"]`` to its file name. One process can
-    load one such file: a second one's class would take the same effect name."""
+    ``discovered_effect``: every term in its force, those with memory, delay or a loop through
+    the stateful effect contract (a memoryless class where there are none), plus the
+    accepted effects at their refitted strengths (``accepted_effects``), so that strength 1 is
+    the whole force the baseline lacked and ``--add discovered_effect`` refits it; sets
+    ``discovered["effect_file"]`` to its file name. One process can load one such file: a
+    second one's class would take the same effect name."""
     path = Path(path)
     # A term carries its code (null for memory, delay and state); older dicts may lack it.
     codes = {t.name: t.code for t in library(1e-3)}  # names of memory terms vary with dt: none has code
     codes.update({t["term"]: t.get("code") for t in discovered["terms"] if "code" in t})
     memoryless = [t for t in discovered["terms"] if codes.get(t["term"])]
-    memory = [t for t in discovered["terms"] if not codes.get(t["term"])]
+    relaxations, delays, loops, unknown = _stateful_tables(
+        [t for t in discovered["terms"] if not codes.get(t["term"])])
+    if unknown:
+        raise ValueError(f"discovered terms of no known form: {[t['term'] for t in unknown]}")
     expression = " + ".join(f"{t['coefficient']!r} * {codes[t['term']]}" for t in memoryless) or "0.0 * u"
+    accepted = [(a["effect"], float(a["strength"])) for a in discovered.get("accepted_effects", [])]
+    from trunklab.datagen.effects import make_effect
+
+    stateful = bool(relaxations or delays or loops) or any(
+        make_effect(name, 0.0, model="human").is_stateful() for name, _ in accepted)
     path.write_text(_EFFECT_FILE.format(
         file_name=path.name, expression=expression,
-        memoryless="\n".join(map(_line, memoryless)) or "(none)",
-        memory="\n".join(map(_line, memory)) or "(none)",
+        lines="\n".join(map(_line, discovered["terms"])) or "(none)",
+        relaxations=repr(relaxations), delays=repr(delays), loops=repr(loops), accepted=repr(accepted),
+        accepted_lines="\n".join(f"- {name} at strength {s!r} (accepted by the diagnosis)" for name, s in accepted)
+        or "(no effect was accepted)",
+        methods=_STATEFUL_METHODS if stateful else _MEMORYLESS_METHODS,
         before=discovered["heldout_error_before"], after=discovered["heldout_error"],
         explained=discovered["heldout_excess_explained"]), encoding="utf-8")
     discovered["effect_file"] = path.name

@@ -20,7 +20,9 @@ form the rows run through the compiled recursion
 (:mod:`trunklab.datagen.human.nonlinear_kernel`); otherwise (a plug-in) effects are evaluated
 once per class per Newton iteration for all its rows, by giving one effect instance an array
 of strengths and its context an array of stiffnesses; an effect whose
-``force_with_derivatives`` does not broadcast falls back to one call per row.
+``force_with_derivatives`` does not broadcast falls back to one call per row. A stateful
+effect's state (:mod:`trunklab.datagen.effects.human`) is held here, one array per class and
+term slot with a row per batch row, handed to its force and advanced once per step.
 """
 
 from __future__ import annotations
@@ -165,20 +167,23 @@ def _nonlinear(rows, active, terms, forces, dt_s) -> np.ndarray:
         strength = np.array([terms[g][j][1] if j < len(terms[g]) else 0.0 for g in active])
         slots.append((np.repeat(classes, T), np.repeat(strength, T)))
     force = np.tile(forces, (len(active), 1))
-    t8_force = _batched_t8_force(slots, stiffness)
+    t8_force, advance = _batched_t8_force(slots, stiffness, dt_s)
     # The model's own recursion, with one set of modes per row.
     modal, net = modal_newmark_t8_nonlinear(omega, damping_ratio, phi, force, dt_s, t8_force,
                                             residual_flexibility=flexibility, output_shape=read,
-                                            output_rate=rate)
+                                            output_rate=rate, advance=advance)
     out = np.einsum("bmt,bm->bt", modal, read) + flexibility[:, None] * net
     if rate is not None:
         out += np.einsum("bmt,bm->bt", modal_velocity(modal, dt_s), rate)
     return out
 
 
-def _batched_t8_force(slots, stiffness):
-    """f(u, v) -> (force, d/du, d/dv) over all rows: the sum over term slots, one call per
-    effect class and slot with that class's rows (a class None adds nothing)."""
+def _batched_t8_force(slots, stiffness, dt_s):
+    """(t8_force, advance): f(u, v) -> (force, d/du, d/dv) over all rows, the sum over term
+    slots, one call per effect class and slot with that class's rows (a class None adds
+    nothing); and the states' step (None where no effect carries a state). A stateful
+    effect's state is one array per group, its first axis the group's rows, so that a row's
+    state is its own whatever the others' strengths."""
     from trunklab.datagen.effects.human import HumanEffectContext
 
     groups = []
@@ -188,25 +193,35 @@ def _batched_t8_force(slots, stiffness):
                 continue
             index = np.flatnonzero(classes == cls)
             whole = index.size == classes.size
+            context = HumanEffectContext(stiffness[index], dt_s)
+            instance = cls(0.0)
             # One call for all rows of a class, each row's strength passed to the hook: the
             # effects' forces are elementwise (a hook that is not falls back to one call per row).
-            groups.append([slice(None) if whole else index, cls, strength[index],
-                           HumanEffectContext(stiffness[index]), True, cls(0.0)])
+            state = instance.initial_state(strength[index], (index.size,), context)
+            groups.append([slice(None) if whole else index, cls, strength[index], context, True,
+                           instance, None if state is None else np.array(state, dtype=float)])
 
-    def per_row(cls, strengths, context, u, v):
-        k = np.broadcast_to(context.static_t8_stiffness_N_per_m, u.shape)
-        parts = [cls(float(s)).t8_force(u[i:i + 1], v[i:i + 1], HumanEffectContext(float(k[i])))
-                 for i, s in enumerate(strengths)]
+    def row_context(context, i):
+        k = np.broadcast_to(context.static_t8_stiffness_N_per_m, (i + 1,))[i]
+        return HumanEffectContext(float(k), context.dt_s)
+
+    def per_row(cls, strengths, context, u, v, state):
+        parts = []
+        for i, s in enumerate(strengths):
+            effect, at = cls(float(s)), (u[i:i + 1], v[i:i + 1], row_context(context, i))
+            parts.append(effect.t8_force(*at) if state is None
+                         else effect.force_with_derivatives(float(s), *at, state[i:i + 1]))
         return tuple(np.concatenate([np.broadcast_to(p[j], (1,)) for p in parts]) for j in range(3))
 
     def call(group, u, v):
-        _, cls, strengths, context, vectorised, instance = group
+        _, cls, strengths, context, vectorised, instance, state = group
+        extra = () if state is None else (state,)
         if vectorised:
             try:
-                return instance.force_with_derivatives(strengths, u, v, context)
+                return instance.force_with_derivatives(strengths, u, v, context, *extra)
             except (TypeError, ValueError):
                 group[4] = False
-        return per_row(cls, strengths, context, u, v)
+        return per_row(cls, strengths, context, u, v, state)
 
     def t8_force(u, v):
         if len(groups) == 1 and isinstance(groups[0][0], slice):  # one class on every row
@@ -220,4 +235,19 @@ def _batched_t8_force(slots, stiffness):
             d_dv[index] += fv
         return force, d_du, d_dv
 
-    return t8_force
+    def advance(u, v):
+        for group in groups:
+            state = group[6]
+            if state is None:
+                continue
+            index, cls, strengths, context, vectorised, instance = group[:6]
+            if vectorised:
+                new = instance.advance(strengths, u[index], v[index], context, state)
+            else:
+                new = np.concatenate([cls(float(s)).advance(float(s), u[index][i:i + 1], v[index][i:i + 1],
+                                                            row_context(context, i), state[i:i + 1])
+                                      for i, s in enumerate(strengths)])
+            group[6] = np.asarray(new, dtype=float)
+
+    stateful = any(group[6] is not None for group in groups)
+    return t8_force, (advance if stateful else None)

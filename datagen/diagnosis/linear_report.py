@@ -67,7 +67,13 @@ def discovered_markdown(report: dict) -> str:
                      f"[{_fmt(t['ci95'][0], '.3g')}, {_fmt(t['ci95'][1], '.3g')}] | {_fmt(t.get('time_constant_s'))} |")
     lines += ["", f"Held-out error {_fmt(found['heldout_error_before'], '.4g')} -> {_fmt(found['heldout_error'], '.4g')}"
               f" ({_fmt(found['heldout_excess_explained'], '.2f')} of the misfit beyond noise explained)."]
+    accepted = found.get("accepted_effects") or []
+    if accepted:
+        lines += ["", "Found on the model with " + ", ".join(
+            f"{a['effect']} (refitted beside the terms to {_fmt(a['strength'], '.4g')})" for a in accepted) + "."]
     if found.get("effect_file"):
-        lines += ["", f"`{found['effect_file']}` is the memoryless part as a plug-in effect: edit it and pass it "
-                  "back with `trunklab diagnose human --effects " + found["effect_file"] + "` to refit it."]
+        name = found["effect_file"]
+        lines += ["", f"`{name}` is the whole missing force as a plug-in effect (the terms, with the states "
+                  "of memory, delay and loops, and the accepted effects): edit it and refit it with "
+                  f"`trunklab diagnose human --effects {name} --add discovered_effect`."]
     return "\n".join(lines) + "\n"

@@ -1,6 +1,6 @@
 """The effect contract, checked by running an effect through its family's real dynamics.
 
-Contract: :func:`check_effect(cls)` runs four checks on an effect class (a registered name,
+Contract: :func:`check_effect(cls)` runs four checks (six on a stateful one) on an effect class (a registered name,
 a class or ``"package.module:Class"``) and returns an :class:`EffectCheck`; with
 ``raise_on_failure`` (the default) a failed check raises :class:`EffectContractError`
 naming every failure and its figure. The checks:
@@ -17,6 +17,19 @@ naming every failure and its figure. The checks:
   over the probe's samples: the held-out rule's threshold, so a refit can start there;
 - ``rows_independent``: one row of a batch gives the same response whatever the other
   rows' strengths are (the diagnosis batches candidates at many strengths).
+
+A stateful human effect (one that overrides ``initial_state``,
+:mod:`trunklab.datagen.effects.human`) is held to two more:
+
+- ``state_contract``: along the probe's own T8 motion, for a batch of three rows, the state at
+  rest has the batch's shape in front and is finite; ``force`` (with its derivatives) leaves
+  the state it is given as it was (the Newton iteration evaluates it several times per
+  step) and returns one finite value per row; ``advance`` returns a finite array of the
+  state's shape and leaves its input as it was. The figure is the number of steps at which
+  any of this failed;
+- ``repeatable``: a second run of the same strengths gives the same response (a state kept
+  anywhere but in the array the step hands the effect, on the class or in a global, carries
+  over from run to run).
 
 The human probe pushes P1's calibrated trunk at T8 with a 100 N step (25 ms rise, 1 s at
 1 kHz, the response of seed 000's Table 2 tests); the elephant probe runs two short reaches
@@ -111,7 +124,51 @@ def _human_simulator():
 
         return _nonlinear([modal_rows(anthropometry, x)], [0], [((cls, 0.0),)], force[None], dt)[0]
 
+    def state_failures(cls, strengths):
+        return _state_failures(cls, strengths, baseline(), p, anthropometry, dt)
+
+    run.state_failures = state_failures
     return run, baseline, nonlinear_path_at_zero, REALISTIC.laser_sd_m
+
+
+STATE_PROBE_STEPS = 200
+
+
+def _state_failures(cls, strengths, motion, p, anthropometry, dt) -> int:
+    """Steps (of :data:`STATE_PROBE_STEPS` along ``motion``) at which the state contract of the
+    module docstring failed, for three rows moving a little differently."""
+    from trunklab.datagen.diagnosis.human_batch import modal_rows
+    from trunklab.datagen.effects.human import HumanEffectContext
+
+    x = np.array([p.stiffness_scale, p.mass_scale, p.damping_ratio])
+    k = modal_rows(anthropometry, x).static_stiffness
+    strengths = np.asarray(strengths, dtype=float)
+    rows = strengths.size
+    context = HumanEffectContext(np.full(rows, k), dt)
+    effect = cls(0.0)
+    u_all = motion[None, :STATE_PROBE_STEPS] * np.linspace(0.8, 1.2, rows)[:, None]
+    v_all = np.gradient(u_all, dt, axis=1)
+    try:
+        state = np.asarray(effect.initial_state(strengths, (rows,), context), dtype=float)
+    except Exception:
+        return STATE_PROBE_STEPS
+    if state.shape[:1] != (rows,) or not np.all(np.isfinite(state)):
+        return STATE_PROBE_STEPS
+    failures = 0
+    for n in range(STATE_PROBE_STEPS):
+        u, v = u_all[:, n], v_all[:, n]
+        before = state.copy()
+        try:
+            out = [np.broadcast_to(np.asarray(a, dtype=float), (rows,))
+                   for a in effect.force_with_derivatives(strengths, u, v, context, state)]
+            kept = np.array_equal(state, before) and all(np.all(np.isfinite(a)) for a in out)
+            new = np.asarray(effect.advance(strengths, u, v, context, state), dtype=float)
+            kept = kept and np.array_equal(state, before) and new.shape == state.shape and np.all(np.isfinite(new))
+        except Exception:
+            return failures + STATE_PROBE_STEPS - n
+        failures += not kept
+        state = new
+    return failures
 
 
 def _elephant_simulator():
@@ -150,7 +207,8 @@ _SIMULATORS = {"human": _human_simulator, "elephant": _elephant_simulator}
 
 
 def check_effect(spec, raise_on_failure: bool = True) -> EffectCheck:
-    """Run the four contract checks on an effect class; see the module docstring."""
+    """Run the contract checks on an effect class (four; six for a stateful human effect);
+    see the module docstring."""
     cls = effect_class(spec)
     run, baseline, at_zero, noise_sd = _SIMULATORS[cls.model]()
     typical, small, other = _probe_strengths(cls)
@@ -175,5 +233,16 @@ def check_effect(spec, raise_on_failure: bool = True) -> EffectCheck:
         CheckOutcome("rows_independent", bool(dependence <= ZERO_TOLERANCE), dependence,
                      f"relative RMS between a row batched and alone <= {ZERO_TOLERANCE:g}"),
     )
+    if getattr(cls, "is_stateful", lambda: False)():
+        failures = run.state_failures(cls, [other, typical, small])
+        again = run(cls, [other, typical, small])
+        repeat = _relative(again, batch) if np.all(np.isfinite(again)) else np.inf
+        outcomes += (
+            CheckOutcome("state_contract", failures == 0, float(failures),
+                         f"steps of {STATE_PROBE_STEPS} where the state was changed by force, "
+                         "misshapen or not finite == 0"),
+            CheckOutcome("repeatable", bool(repeat <= ZERO_TOLERANCE), repeat,
+                         f"relative RMS between two runs of the same strengths <= {ZERO_TOLERANCE:g}"),
+        )
     result = EffectCheck(cls.name, cls.model, outcomes)
     return result.raise_if_failed() if raise_on_failure else result

@@ -6,9 +6,23 @@ displacement u = φ_T8·q and velocity v. Average-acceleration Newmark makes the
 affine function of the new f_nl (and so is the quasi-static residual term), so each step reduces to one scalar equation in u per
 trial, solved by Newton's method (vectorised over the batch). With no force (strength 0) it
 equals the linear recursion to round-off.
+
+Forces with memory: ``advance(u, v)``, if given, is called once per step with T8's converged
+displacement and velocity (B,), after the Newton iteration and before the next step's
+first force evaluation, so that the forces' states move on by exactly one step; within a
+step ``t8_force`` is evaluated at the state the last ``advance`` left (its derivatives are
+those at that state). A caller that only has the effects' memoryless hook
+(``HumanEffect.t8_force``, as ``HumanTrunk.simulate`` calls it) needs nothing more: each run
+opens a :class:`SteppingScope`, in which a stateful effect reached through that hook finds
+its state (one per effect instance and run, a row per batch row) and which the run
+advances with the others after each step. Outside a run there is no scope, and the hook
+refuses a stateful effect.
 """
 
 from __future__ import annotations
+
+import contextvars
+from dataclasses import replace
 
 import numpy as np
 
@@ -16,8 +30,42 @@ _NEWTON_TOLERANCE_M = 1e-13
 _NEWTON_MAX_ITERATIONS = 60
 
 
+class SteppingScope:
+    """The states of the stateful effects that one Newmark run reaches through their
+    memoryless hook: each effect instance's state, created at rest on its first call."""
+
+    def __init__(self, dt_s: float):
+        self.dt_s = float(dt_s)
+        self._entries: dict[int, list] = {}  # id(effect) -> [effect, context, state]
+
+    def state_of(self, effect, context, shape):
+        """(context with the step, the effect's state at the end of the last step)."""
+        entry = self._entries.get(id(effect))
+        if entry is None:
+            if getattr(context, "dt_s", None) is None:
+                context = replace(context, dt_s=self.dt_s)
+            state = np.asarray(effect.initial_state(effect.strength, tuple(shape), context), dtype=float)
+            entry = self._entries[id(effect)] = [effect, context, state]  # holds the effect: its id stays its own
+        return entry[1], entry[2]
+
+    def advance(self, u, v) -> None:
+        for entry in self._entries.values():
+            effect, context, state = entry
+            entry[2] = np.asarray(effect.advance(effect.strength, u, v, context, state), dtype=float)
+
+
+_SCOPE: contextvars.ContextVar[SteppingScope | None] = contextvars.ContextVar("human_newmark_scope",
+                                                                             default=None)
+
+
+def stepping_scope() -> SteppingScope | None:
+    """The scope of the Newmark run in progress, or None outside one."""
+    return _SCOPE.get()
+
+
 def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s, t8_force,
-                               residual_flexibility=0.0, output_shape=None, output_rate=None):
+                               residual_flexibility=0.0, output_shape=None, output_rate=None,
+                               advance=None):
     """``force_N`` (B, n_t); ``t8_force(u, v) -> (f, df/du, df/dv)`` on (B,) arrays.
 
     The modes (``omega_rad_s``, ``damping_ratio``, ``phi_t8``) are (n_modes,), shared by the
@@ -34,6 +82,7 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     ``output_rate`` (same shapes) adds each mode's velocity to T8's displacement with that
     weight (a mode (a s + b) / (s^2 + 2 zeta omega s + omega^2): a complex residue, as
     non-proportional damping gives); the caller reads it back with :func:`modal_velocity`.
+    ``advance(u, v)`` moves the forces' states on after each step (module docstring).
     """
     force = np.atleast_2d(np.asarray(force_N, float))
     n_batch, n_t = force.shape
@@ -56,6 +105,17 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
     gain = np.sum(read * load_shape, axis=1) + np.asarray(residual_flexibility, float)
     if rate is not None:  # v_new = 2/h (q_new - q) - v, affine in the net force too
         gain = gain + (2.0 / h) * np.sum(rate * load_shape, axis=1)
+    scope = SteppingScope(dt_s)
+    token = _SCOPE.set(scope)
+    try:
+        return _run(force, n_batch, n_t, n_modes, h, phi, read, rate, from_q, from_v, from_a, load_shape,
+                    gain, t8_force, advance, scope)
+    finally:
+        _SCOPE.reset(token)
+
+
+def _run(force, n_batch, n_t, n_modes, h, phi, read, rate, from_q, from_v, from_a, load_shape, gain,
+         t8_force, advance, scope):
     q = np.zeros((n_batch, n_modes))
     v = np.zeros_like(q)
     f_nl, _, _ = t8_force(np.zeros(n_batch), np.zeros(n_batch))
@@ -100,6 +160,9 @@ def modal_newmark_t8_nonlinear(omega_rad_s, damping_ratio, phi_t8, force_N, dt_s
         v = two_over_h * dq - v
         q = q_new
         u_t8, v_t8 = u, two_over_h * (u - u_t8) - v_t8
+        if advance is not None:  # the forces' states move on to this step's solved motion
+            advance(u_t8, v_t8)
+        scope.advance(u_t8, v_t8)
         out[n] = q
     return np.moveaxis(out, 0, -1), net.T
 

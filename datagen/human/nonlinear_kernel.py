@@ -14,13 +14,18 @@ says which it is with ``kernel_term`` (:mod:`trunklab.datagen.effects.human`). A
 every memoryless kind to the effect's own ``force_with_derivatives`` through the Python
 recursion. Effects without a code (plug-ins) take the Python path.
 
-Two kinds carry state from step to step, which only this path has:
+Three kinds carry state from step to step (the Python path carries a stateful effect's own
+state, :mod:`trunklab.datagen.effects.human`):
 
 - :data:`RELAXATION` (parameter: time constant tau): a Maxwell branch from T8 to ground, a
   spring s k in series with a dashpot s k tau, whose force obeys f' + f / tau = s k u';
   trapezoidal in time like the rest, so f_n is affine in u_n with slope s k / (1 + h / 2 tau).
 - :data:`DELAYED_FEEDBACK` (parameter: latency d): a restoring force s k u(t - d), T8's own
   past displacement the delay line, interpolated linearly between samples.
+- :data:`DAHL` (parameter: presliding displacement z_c): Dahl's friction s w, the state w =
+  z / z_c following dw/du = (1 - sign(du) w) / z_c, exact for a motion monotonic within the
+  step: w_n = sgn + (w_{n-1} - sgn) exp(-|u_n - u_{n-1}| / z_c)
+  (:class:`trunklab.datagen.effects.human.DahlFriction`, which a test holds this to).
 """
 
 from __future__ import annotations
@@ -28,15 +33,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-NONE, SOFTENING, STIFFENING, QUADRATIC_DAMPING, FRICTION, RELAXATION, DELAYED_FEEDBACK = range(7)
+NONE, SOFTENING, STIFFENING, QUADRATIC_DAMPING, FRICTION, RELAXATION, DELAYED_FEEDBACK, DAHL = range(8)
 _TOLERANCE_M = 1e-13
 _MAX_ITERATIONS = 60
 
 
 @njit(cache=True)
 def _force(kinds, strengths, parameters, k, u, v, state, u_last, history, n, h):
-    """(force, d/du, d/dv) of every term at step ``n``; ``state`` holds each term's force
-    at the last step (the stateful kinds), ``history`` T8's displacement so far."""
+    """(force, d/du, d/dv) of every term at step ``n``; ``state`` holds each stateful term's
+    state at the last step (a relaxation's force, a Dahl loop's w), ``history`` T8's
+    displacement so far."""
     f = 0.0
     d_du = 0.0
     d_dv = 0.0
@@ -59,6 +65,13 @@ def _force(kinds, strengths, parameters, k, u, v, state, u_last, history, n, h):
             if lag == 0:
                 d_du += s * k * (1.0 - w)
             continue
+        if kind == DAHL:
+            du = u - u_last
+            sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
+            decay = np.exp(-abs(du) / p)
+            f += s * (sgn + (state[j] - sgn) * decay)
+            d_du += s * decay * (1.0 - sgn * state[j]) / p
+            continue
         if kind == SOFTENING:
             denom = p * p + u * u
             f -= s * k * u**3 / denom
@@ -78,11 +91,16 @@ def _force(kinds, strengths, parameters, k, u, v, state, u_last, history, n, h):
 
 @njit(cache=True)
 def _commit(kinds, strengths, parameters, k, u, u_last, state, h):
-    """Each stateful term's force at the converged step, for the next one."""
+    """Each stateful term's state at the converged step, for the next one (a relaxation's
+    force, a Dahl loop's w)."""
     for j in range(kinds.size):
         if kinds[j] == RELAXATION:
             s, p = strengths[j], parameters[j]
             state[j] = (((1.0 - h / (2.0 * p)) * state[j]) + s * k * (u - u_last)) / (1.0 + h / (2.0 * p))
+        elif kinds[j] == DAHL:
+            du = u - u_last
+            sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
+            state[j] = sgn + (state[j] - sgn) * np.exp(-abs(du) / parameters[j])
 
 
 @njit(cache=True)

@@ -146,22 +146,67 @@ def test_discovered_effect_file_loads_and_is_the_discovered_force(discovered, tm
     assert check_effect(cls).passed
 
 
-def test_memory_terms_are_listed_but_not_in_the_force(tmp_path, isolated_effect_registry):
-    from trunklab.datagen.effects.base import effect_class
-    from trunklab.datagen.effects.plugins import load_plugins
+def _along(cls, u, v, dt, strength=1.0):
+    """The effect's force along a sampled motion, its state carried step by step as the
+    Newmark step carries it (no step at the first sample: the record starts at rest)."""
     from trunklab.effects import HumanEffectContext
 
-    result = {"terms": [{"term": "relax_v(0.2 s)", "kind": "relaxation", "coefficient": 3400.0,
-                         "units": "N/m", "ci95": [3000.0, 3800.0], "time_constant_s": 0.2}],
+    context = HumanEffectContext(7000.0, dt)
+    effect = cls(strength)
+    state = effect.initial_state(strength, (1,), context)
+    out = []
+    for n, (x, y) in enumerate(zip(u, v)):
+        out.append(effect.force(strength, np.array([x]), np.array([y]), context, state)[0])
+        if n:
+            state = effect.advance(strength, np.array([x]), np.array([y]), context, state)
+    return np.array(out)
+
+
+def test_memory_delay_and_loop_terms_are_in_the_stateful_force(tmp_path, isolated_effect_registry):
+    """Every kind of term with a state, written into the plug-in, gives along a motion the
+    force that discovery's own (vectorised, whole-record) terms give."""
+    from trunklab.datagen.effects.base import effect_class
+    from trunklab.datagen.effects.plugins import load_plugins
+    from trunklab.effects.testing import check_effect
+
+    dt = 2e-3
+    chosen = {"relax_v(0.2 s)": 3400.0, "relax_u(0.05 s)": -900.0, "u(t-40 ms)": 800.0,
+              "dahl(z_c 2 mm)": 6000.0, "u^3": 2e6, "v": 30.0}
+    terms = {t.name: t for t in library(dt, 0.020)}
+    result = {"terms": [{"term": n, "kind": terms[n].kinds[0], "coefficient": c, "units": terms[n].units,
+                         "ci95": [0.9 * c, 1.1 * c], "time_constant_s": terms[n].time_constant_s,
+                         "displacement_m": terms[n].displacement_m, "code": terms[n].code}
+                        for n, c in chosen.items()],
               "heldout_error": 0.01, "heldout_error_before": 0.05, "heldout_excess_explained": 0.9,
               "effect_file": None}
-    path = write_discovered_effect(result, tmp_path / "memory_only.py")
+    path = write_discovered_effect(result, tmp_path / "memory.py")
     text = path.read_text()
-    assert "Not expressible as a memoryless force" in text and "relax_v(0.2 s)" in text
+    assert "relax_v(0.2 s)" in text and "sliding force 12 N" in text
     load_plugins([str(path)])
     cls = effect_class("discovered_effect", model="human")
-    assert np.all(cls(1.0).force(1.0, np.array([0.01, 0.02]), np.array([0.1, 0.0]),
-                                 HumanEffectContext(7000.0)) == 0.0)
+    assert cls.is_stateful()
+    t = np.arange(0.0, 1.2, dt)
+    u = 0.02 * np.sin(2 * np.pi * 1.3 * t) * np.exp(-t) + 0.004 * np.sin(2 * np.pi * 7 * t)
+    u[0] = 0.0  # from rest, as the model's records start
+    v = np.gradient(u, dt)
+    expected = sum(c * terms[n].phi(u, v, dt) for n, c in chosen.items())
+    np.testing.assert_allclose(_along(cls, u, v, dt), expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+    np.testing.assert_allclose(_along(cls, u, v, dt, 0.0), 0.0)
+    assert check_effect(cls).passed
+
+
+def test_an_older_loop_entry_without_its_displacement_still_writes(tmp_path, isolated_effect_registry):
+    from trunklab.datagen.effects.base import effect_class
+    from trunklab.datagen.effects.plugins import load_plugins
+
+    result = {"terms": [{"term": "dahl(z_c 1 mm)", "kind": "hysteresis", "coefficient": 15000.0,
+                         "units": "N/m", "ci95": [14000.0, 16000.0], "time_constant_s": None}],
+              "heldout_error": 0.01, "heldout_error_before": 0.05, "heldout_excess_explained": 0.9,
+              "effect_file": None}
+    load_plugins([str(write_discovered_effect(result, tmp_path / "old.py"))])
+    cls = effect_class("discovered_effect", model="human")
+    u = np.linspace(0.0, 0.005, 11)
+    np.testing.assert_allclose(_along(cls, u, 0 * u, 1e-3), 15000.0 * dahl_state(u, 1e-3), atol=1e-9)
 
 
 def test_dahl_state_follows_its_closed_form_loop_branches():
@@ -234,10 +279,9 @@ def test_dahl_friction_is_found_as_a_hysteresis(discovered):
     assert 7.5 < sliding < 30.0
 
 
-def test_hysteresis_is_listed_as_a_state_not_put_in_the_force(tmp_path, isolated_effect_registry):
+def test_a_loop_and_a_stop_are_both_in_the_force(tmp_path, isolated_effect_registry):
     from trunklab.datagen.effects.base import effect_class
     from trunklab.datagen.effects.plugins import load_plugins
-    from trunklab.effects import HumanEffectContext
 
     result = {"terms": [
         {"term": "dahl(z_c 1 mm)", "kind": "hysteresis", "coefficient": 15000.0, "units": "N/m",
@@ -248,11 +292,86 @@ def test_hysteresis_is_listed_as_a_state_not_put_in_the_force(tmp_path, isolated
         "heldout_error": 0.01, "heldout_error_before": 0.05, "heldout_excess_explained": 0.9,
         "effect_file": None}
     text = write_discovered_effect(result, tmp_path / "loop.py").read_text()
-    memory_part = text[text.index("Not expressible"):]
-    assert "dahl(z_c 1 mm)" in memory_part and "internal state" in memory_part
-    assert "sliding force 15 N" in memory_part
+    assert "dahl(z_c 1 mm)" in text and "sliding force 15 N" in text and "presliding" in text
     load_plugins([str(tmp_path / "loop.py")])
     cls = effect_class("discovered_effect", model="human")
-    u = np.array([0.0, 0.011, 0.013, 0.02])
-    force = cls(1.0).force(1.0, u, 0 * u, HumanEffectContext(7000.0))
-    assert np.allclose(force, 20000.0 * np.maximum(u - 0.012, 0.0))  # the stop only
+    u = np.array([0.0, 0.011, 0.013, 0.02, 0.015])
+    expected = 20000.0 * np.maximum(u - 0.012, 0.0) + 15000.0 * dahl_state(u, 0.001)
+    np.testing.assert_allclose(_along(cls, u, 0 * u, 1e-3), expected, rtol=0, atol=1e-9)
+
+
+def test_the_discovered_loop_refitted_as_a_plugin_lowers_the_heldout_error(discovered, tmp_path,
+                                                                           isolated_effect_registry):
+    """End to end on foreign Dahl friction: discover against a one-mode baseline, write the
+    plug-in (loops and relaxation carried as states), load it, and refit it as ``--add`` does
+    (the core's candidate refit, the baseline's parameters free beside its strength)."""
+    from trunklab.datagen.diagnosis.core import run_diagnosis
+    from trunklab.datagen.diagnosis.loop import HumanDiagnosis
+    from trunklab.datagen.effects.base import effect_class
+    from trunklab.datagen.effects.plugins import load_plugins
+
+    result, model = discovered("dahl_friction", 15.0, baseline="one_mode")
+    assert any(t["code"] is None for t in result["terms"])  # a term with a state is in it
+    load_plugins([str(write_discovered_effect(result, tmp_path / "discovered_effect.py"))])
+    assert effect_class("discovered_effect", model="human").is_stateful()
+    model.candidates = ()
+    report = run_diagnosis(HumanDiagnosis(model), add="discovered_effect", progress=False)
+    refit = report["with_effect"]
+    assert refit["effect"] == "discovered_effect" and refit["added_by_user"]
+    assert abs(refit["strength"] - 1.0) < 0.2  # the discovered force, as discovered
+    before = report["baseline"]["heldout_error"]
+    assert refit["heldout_error"] < 0.5 * before
+    assert refit["heldout_error"] < 1.5 * result["heldout_error"]
+
+
+def test_the_effect_file_holds_the_accepted_effects_beside_the_terms(tmp_path, isolated_effect_registry):
+    """Strength 1 is the whole missing force: the accepted library effects (Dahl's with its own
+    state) at their refitted strengths, plus the discovered terms; a negative refitted
+    strength (a term taking over part of an accepted effect) is evaluated as written."""
+    from trunklab.datagen.effects.base import diagnosis_candidates, effect_class
+    from trunklab.datagen.effects.plugins import load_plugins
+    from trunklab.effects import make_effect
+
+    dt = 1e-3
+    result = {"terms": [{"term": "u(t-20 ms)", "kind": "delayed_feedback", "coefficient": -40.0, "units": "N/m",
+                         "ci95": [-45.0, -35.0], "time_constant_s": 0.02, "displacement_m": None, "code": None}],
+              "accepted_effects": [{"effect": "coulomb_friction", "strength": -3.0},
+                                   {"effect": "dahl_friction", "strength": 4.0}],
+              "heldout_error": 0.01, "heldout_error_before": 0.05, "heldout_excess_explained": 0.9,
+              "effect_file": None}
+    text = write_discovered_effect(result, tmp_path / "whole.py").read_text()
+    assert "coulomb_friction at strength -3.0" in text
+    load_plugins([str(tmp_path / "whole.py")])
+    cls = effect_class("discovered_effect", model="human")
+    assert "discovered_effect" not in diagnosis_candidates("human")  # --add refits it
+    t = np.arange(0.0, 0.6, dt)
+    u = 0.01 * np.sin(2 * np.pi * 2 * t)
+    v = np.gradient(u, dt)
+    friction = make_effect("coulomb_friction", 0.0)
+    expected = (-40.0 * np.concatenate([np.zeros(20), u[:-20]])
+                + friction.force(-3.0, u, v, None) + 4.0 * dahl_state(u, 0.002) / 0.002)
+    np.testing.assert_allclose(_along(cls, u, v, dt), expected, rtol=0, atol=1e-9)
+
+
+def test_a_stop_after_an_accepted_stiffening_is_found_through_the_models_tangent(tmp_path):
+    """The contact stop, strain_stiffening accepted first (as the stepwise search does): the
+    columns are the whole model's tangent responses, so the stop's stiffness comes back near
+    the planted 3 k = 20.5 kN/m (with the linear baseline's H alone nothing passed here, and
+    on the full record the stop came back at a third of it)."""
+    from trunklab.datagen.diagnosis.core import run_diagnosis
+    from trunklab.datagen.diagnosis.loop import HumanDiagnosis
+    from trunklab.datagen.diagnosis.run import load_human_measurements
+
+    path, _ = ht.write_case(tmp_path / "m.csv", "sdof", "contact_stop", 3.0, protocol=SHORT)
+    adapter, _ = load_human_measurements(path)
+    model = one_mode_baseline(adapter)
+    model.candidates = ("strain_stiffening",)
+    w = run_diagnosis(HumanDiagnosis(model), None, progress=False)["with_effect"]
+    step = model.with_accepted("strain_stiffening", w["strength"], [w["parameters"][n] for n in model.base_names])
+    result = discover(step, step.base_x0)
+    assert result is not None and result["dominant_kind"] == "stiffening"
+    assert result["accepted_effects"][0]["effect"] == "strain_stiffening"
+    stop = next(t for t in result["terms"] if t["term"].startswith("(u-"))
+    assert 0.010 <= stop["displacement_m"] <= 0.014
+    assert 0.6 * 20543.0 < stop["coefficient"] < 1.2 * 20543.0
+    assert result["heldout_excess_explained"] >= 0.9

@@ -29,7 +29,8 @@ def test_table2_rows_are_diagnosed_in_sample_and_nothing_is_decided(tmp_path):
     assert any("P1 at 90 N is not fitted" in w for w in report["warnings"])
     assert 0.0 < report["baseline"]["error"] < 0.2
     ranking = report["ranking"]
-    assert sorted(r["effect"] for r in ranking) == ["coulomb_friction", "quadratic_damping", "stiffness_softening", "strain_stiffening"]
+    assert sorted(r["effect"] for r in ranking) == ["coulomb_friction", "dahl_friction", "quadratic_damping",
+                                                         "stiffness_softening", "strain_stiffening"]
     drops = [r["chi2_drop_in_sample"] for r in ranking]
     assert drops == sorted(drops, reverse=True)  # one added strength each: dAICc orders as the drop
     assert all(not r["accepted"] and r["rejected_because"] for r in ranking)

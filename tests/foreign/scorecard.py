@@ -8,7 +8,8 @@ the report against the truth kept in memory here.
 
 Options: ``--quick`` (one structure: a null file and the three library effects at the
 stronger strength, about 4 diagnoses), ``--json OUT`` (every row and the summary),
-``--only STRUCTURE`` (restrict to one structure).
+``--only STRUCTURE`` (restrict to one structure), ``--cases I,J,...`` (only these cases of
+the full list, numbered from 0 in its order, each with its own seed as in the full run).
 """
 
 from __future__ import annotations
@@ -98,6 +99,7 @@ def score_case(case: dict, report: dict, wall_s: float) -> dict:
                        for t in (report.get("discovered") or {}).get("terms", [])],
         "discovered_excess_explained": _f((report.get("discovered") or {}).get("heldout_excess_explained")),
         "discovered_kind": (report.get("discovered") or {}).get("dominant_kind"),
+        "discovered_heldout_error": _f((report.get("discovered") or {}).get("heldout_error")),
         "expected_kind": DISCOVERY_KIND.get(case["effect"]),
         "top": named["effect"] if named is not None else (None if top is None else top["effect"]),
         "top_heldout_excess_explained": None if top is None else _f(top.get("heldout_excess_explained")),
@@ -127,10 +129,12 @@ def score_case(case: dict, report: dict, wall_s: float) -> dict:
     return row
 
 
-def run(quick: bool = False, only: str | None = None, log=sys.stderr, json_out: Path | None = None) -> dict:
+def run(quick: bool = False, only: str | None = None, log=sys.stderr, json_out: Path | None = None,
+        picked: list[int] | None = None) -> dict:
     from trunklab.datagen.diagnosis.run import diagnose
 
-    todo = [c for c in cases(quick) if only is None or c["structure"] == only]
+    todo = [c for i, c in enumerate(cases(quick)) if (only is None or c["structure"] == only)
+            and (picked is None or i in picked)]
     rows = []
     t_all = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
@@ -234,8 +238,9 @@ def _discovered(r: dict) -> str:
         return "none"
     share = r.get("discovered_excess_explained")
     lead = f"**{r['discovered_kind']}**: " if r.get("discovered_kind") else ""
+    after = r.get("discovered_heldout_error")
     return lead + "; ".join(f"{kind} {term} {coef:.3g}" for kind, term, coef in terms) + (
-        "" if share is None else f" ({share:.2f})")
+        "" if share is None else f" ({share:.2f}" + ("" if after is None else f", held-out {after:.3g}") + ")")
 
 
 def table(rows: list[dict]) -> str:
@@ -266,8 +271,13 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--only", choices=sorted(ht.STRUCTURES))
+    ap.add_argument("--cases", help="comma-separated case numbers of the full list (from 0)")
     ap.add_argument("--table", type=Path, help="print the table and summary of a --json file, run nothing")
     args = ap.parse_args(argv)
+    try:
+        picked = None if args.cases is None else [int(c) for c in args.cases.split(",") if c.strip()]
+    except ValueError:
+        ap.error(f"--cases {args.cases!r}: expected comma-separated integers")
     if args.table:
         saved = json.loads(args.table.read_text(encoding="utf-8"))
         print(table(saved["rows"]))
@@ -275,7 +285,7 @@ def main(argv=None) -> int:
         for key, value in summarise(saved["rows"]).items():
             print(f"- {key}: {value}")
         return 0
-    result = run(quick=args.quick, only=args.only, json_out=args.json)
+    result = run(quick=args.quick, only=args.only, json_out=args.json, picked=picked)
     print(table(result["rows"]))
     print()
     for key, value in result["summary"].items():
