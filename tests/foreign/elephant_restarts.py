@@ -16,7 +16,8 @@ optimiser's), and one reach's fit from its own point stayed at 34 297 with 40 mo
 iterations while, started from the numbers the anisotropy's trunk had found for it, it
 reached 11 972 in twelve. The diagnosis does not use these restarts (they cost 4-5 times
 its runs, and with them a wrong effect was accepted first on that file); this script keeps
-the measurement repeatable.
+the measurement repeatable. ``--restart reaches`` restarts each variant's reaches from each
+other's numbers instead (the second table there).
 """
 
 from __future__ import annotations
@@ -60,13 +61,15 @@ def profile_grid(cls) -> tuple[float, ...]:
 
 
 def strength_profiles(trials, problems: dict[str, EffectProblem], grids: dict[str, tuple[float, ...]],
-                      base: ProgrammeFit, base_trunk, sigma_m: float) -> tuple[list, list]:
+                      base: ProgrammeFit, base_trunk, sigma_m: float, restart: str = "trunks") -> tuple[list, list]:
     """(label, fit of every trial) of the baseline and of every grid point, before and after
     the pooled restart. ``base`` is the baseline's fit of every trial under
     ``base_trunk``; each grid point's fit starts from the grid under its own trunk
     (:func:`~trunklab.datagen.diagnosis.elephant_heldout.fit_from_grid`, as the baseline's
     did: from the baseline's numbers, a strong effect's first reaches turn violent) and then
-    takes part in one pooled restart, all variants side by side in each batch."""
+    takes part in one pooled restart, all variants side by side in each batch. ``restart``
+    "reaches" restarts each variant's reaches from each other's numbers instead
+    (:func:`cross_reach_restart`)."""
     n = len(trials)
     variants = [(name, theta) for name in grids for theta in grids[name]]
     trunks = [base_trunk] + [problems[name].trunk_at(theta) for name, theta in variants]
@@ -74,7 +77,40 @@ def strength_profiles(trials, problems: dict[str, EffectProblem], grids: dict[st
     first = fit_from_grid(trials * len(variants), rows_trunks, sigma_m)
     fits = [base] + [first.subset(list(range(v * n, (v + 1) * n))) for v in range(len(variants))]
     labels = ["baseline"] + [f"{name}={theta:.4g}" for name, theta in variants]
-    return list(zip(labels, fits)), list(zip(labels, pooled_restart(trials, trunks, fits, sigma_m)))
+    after = (pooled_restart(trials, trunks, fits, sigma_m) if restart == "trunks"
+             else cross_reach_restart(trials, trunks, fits, sigma_m))
+    return list(zip(labels, fits)), list(zip(labels, after))
+
+
+def cross_reach_restart(trials, trunks, fits: list[ProgrammeFit], sigma_m: float) -> list[ProgrammeFit]:
+    """Every variant's every reach refitted from the numbers of each of its other reaches
+    under the same trunk (a reach with uniform radial contraction keeps its own radial
+    numbers), all in one batch; the best refit is kept where it beats the reach's fit by
+    :data:`POOL_MARGIN_CHI2`."""
+    from trunklab.datagen.diagnosis.elephant_fit import RADIAL_SHAPE, RADIAL_SHARPNESS
+
+    n = len(trials)
+    rows = []
+    for v, fit in enumerate(fits):
+        for k in range(n):
+            for j in range(n):
+                if j != k:
+                    start = fit.numbers[j].copy()
+                    if fit.numbers[k][RADIAL_SHARPNESS] == 0.0:
+                        start[list(RADIAL_SHAPE)] = fit.numbers[k][list(RADIAL_SHAPE)]
+                    rows.append((v, k, start))
+    refit = fit_programmes([trials[k] for _, k, _ in rows], [trunks[v] for v, _, _ in rows],
+                           np.array([x for _, _, x in rows]))
+    out = []
+    for v, fit in enumerate(fits):
+        parts = []
+        for k in range(n):
+            mine = [i for i, (w, owner, _) in enumerate(rows) if w == v and owner == k]
+            best = min(mine, key=lambda i: refit.rss[i])
+            better = refit.rss[best] < fit.rss[k] - POOL_MARGIN_CHI2 * sigma_m**2
+            parts.append(refit.subset([best]) if better else fit.subset([k]))
+        out.append(_stack(parts))
+    return out
 
 
 def pooled_restart(trials, trunks, fits: list[ProgrammeFit], sigma_m: float) -> list[ProgrammeFit]:
@@ -131,6 +167,8 @@ def main(argv=None) -> int:
     parser.add_argument("--strength", type=float, default=0.5)
     parser.add_argument("--seed", type=int, default=202)
     parser.add_argument("--cache", default=str(sc.REPO / ".pytest_cache" / "d" / "elephant_truth"))
+    parser.add_argument("--restart", choices=("trunks", "reaches"), default="trunks",
+                        help="restart from the other trunks' numbers for a reach, or from the other reaches' numbers")
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
     cache = Path(args.cache)
@@ -146,7 +184,7 @@ def main(argv=None) -> int:
     with single_thread_blas(), parallel_reaches(2):
         diagnosis.fit_baseline()
         before, after = strength_profiles(trials, problems, {n: profile_grid(classes[n]) for n in names},
-                                          diagnosis.base, diagnosis.base_trunk, diagnosis.sigma)
+                                          diagnosis.base, diagnosis.base_trunk, diagnosis.sigma, args.restart)
     rows = []
     for (label, fit_before), (_, fit_after) in zip(before, after):
         rows.append({"variant": label, **{f"{when}_{part}": round(float(np.sum(fit.rss[ks]) / sigma2))
