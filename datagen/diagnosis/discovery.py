@@ -89,7 +89,7 @@ class _Linearised:
         self.row = adapter.structure.rows(x[:p])
         own = getattr(adapter.structure, "terms", None)  # a relaxation or reflex element's force
         self.linear_terms = () if own is None else tuple(own(x[:p]))
-        accepted = adapter._accepted_classes() if getattr(adapter, "accepted", ()) else []
+        accepted = adapter.accepted_classes() if getattr(adapter, "accepted", ()) else []
         self.accepted_terms = tuple(zip(accepted, map(float, x[p:])))
         step = np.asarray(adapter.base_step, float)
         step = step if step.shape == x.shape else 1e-4 * np.maximum(np.abs(x), 1.0)

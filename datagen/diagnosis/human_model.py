@@ -72,17 +72,18 @@ class HumanDiagnosisModel:
 
     @property
     def base_lower(self) -> np.ndarray:
-        return np.append(self.structure.lower, [c.allowed[0] for c in self._accepted_classes()])
+        return np.append(self.structure.lower, [c.allowed[0] for c in self.accepted_classes()])
 
     @property
     def base_upper(self) -> np.ndarray:
-        return np.append(self.structure.upper, [min(c.allowed[1], 1e6) for c in self._accepted_classes()])
+        return np.append(self.structure.upper, [min(c.allowed[1], 1e6) for c in self.accepted_classes()])
 
     @property
     def base_step(self) -> np.ndarray:
-        return np.append(self.structure.step, [0.05 * c.typical for c in self._accepted_classes()])
+        return np.append(self.structure.step, [0.05 * c.typical for c in self.accepted_classes()])
 
-    def _accepted_classes(self) -> list[type]:
+    def accepted_classes(self) -> list[type]:
+        """The classes of the accepted effects, in the order of ``accepted``."""
         return [type(make_effect(name, 0.0)) for name in self.accepted]
 
     def __init__(self, series: HumanSeries, candidates: tuple[str, ...] | None = None):
@@ -139,7 +140,7 @@ class HumanDiagnosisModel:
         are refitted with everything else at every step of a stepwise diagnosis."""
         rows, terms, sizes = [], [], []
         p = len(self.structure.names)
-        accepted = self._accepted_classes()
+        accepted = self.accepted_classes()
         for effect, base_x, theta in requests:
             cls = None if effect is None else type(make_effect(effect, 0.0))
             base_x = np.atleast_2d(base_x)

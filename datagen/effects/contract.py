@@ -125,7 +125,7 @@ def _human_simulator():
         return _nonlinear([modal_rows(anthropometry, x)], [0], [((cls, 0.0),)], force[None], dt)[0]
 
     def state_failures(cls, strengths):
-        return _state_failures(cls, strengths, baseline(), p, anthropometry, dt)
+        return _state_failures(cls, strengths, baseline(), modal_rows(anthropometry, x).static_stiffness, dt)
 
     run.state_failures = state_failures
     return run, baseline, nonlinear_path_at_zero, REALISTIC.laser_sd_m
@@ -134,17 +134,14 @@ def _human_simulator():
 STATE_PROBE_STEPS = 200
 
 
-def _state_failures(cls, strengths, motion, p, anthropometry, dt) -> int:
+def _state_failures(cls, strengths, motion, static_stiffness_N_per_m, dt) -> int:
     """Steps (of :data:`STATE_PROBE_STEPS` along ``motion``) at which the state contract of the
     module docstring failed, for three rows moving a little differently."""
-    from trunklab.datagen.diagnosis.human_batch import modal_rows
     from trunklab.datagen.effects.human import HumanEffectContext
 
-    x = np.array([p.stiffness_scale, p.mass_scale, p.damping_ratio])
-    k = modal_rows(anthropometry, x).static_stiffness
     strengths = np.asarray(strengths, dtype=float)
     rows = strengths.size
-    context = HumanEffectContext(np.full(rows, k), dt)
+    context = HumanEffectContext(np.full(rows, static_stiffness_N_per_m), dt)
     effect = cls(0.0)
     u_all = motion[None, :STATE_PROBE_STEPS] * np.linspace(0.8, 1.2, rows)[:, None]
     v_all = np.gradient(u_all, dt, axis=1)

@@ -27,7 +27,6 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -156,11 +155,10 @@ def _stack(parts: list[ProgrammeFit]) -> ProgrammeFit:
 
 def main(argv=None) -> int:
     from trunklab.datagen.diagnosis.elephant_baseline import load_baseline
-    from trunklab.datagen.diagnosis.elephant_loop import ElephantDiagnosis, measured_trials, trunk_with
+    from trunklab.datagen.diagnosis.elephant_loop import ElephantDiagnosis, measured_trials
     from trunklab.datagen.diagnosis.elephant_sim import parallel_reaches
     from trunklab.datagen.diagnosis.run import load_elephant_measurements
     from trunklab.datagen.diagnosis.threads import single_thread_blas
-    from trunklab.datagen.effects import make_effect
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--variant", default="stiffness_gradient", choices=et.VARIANTS)
@@ -177,13 +175,12 @@ def main(argv=None) -> int:
     diagnosis = ElephantDiagnosis(measured_trials(backbone), baseline)
     trials, sigma2 = diagnosis.trials, diagnosis.sigma**2
     names = list(diagnosis.candidates)
-    classes = {n: type(make_effect(n, 0.0, model="elephant")) for n in names}
-    problems = {n: EffectProblem(lambda th, n=n: trunk_with(n, th, baseline), 0.05 * classes[n].typical,
-                                 classes[n].allowed) for n in names}
     start = time.perf_counter()
     with single_thread_blas(), parallel_reaches(2):
         diagnosis.fit_baseline()
-        before, after = strength_profiles(trials, problems, {n: profile_grid(classes[n]) for n in names},
+        diagnosis.screen(names)  # sets the candidates' classes and problems, as the diagnosis does
+        classes = diagnosis.classes
+        before, after = strength_profiles(trials, diagnosis.problems, {n: profile_grid(classes[n]) for n in names},
                                           diagnosis.base, diagnosis.base_trunk, diagnosis.sigma, args.restart)
     rows = []
     for (label, fit_before), (_, fit_after) in zip(before, after):
